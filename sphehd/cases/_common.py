@@ -1,0 +1,83 @@
+"""Shared helpers of the case modules: tolerance tables and small builders."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..state import Particles, lattice
+
+
+@dataclass(frozen=True)
+class Tolerance:
+    """One row of a case's tolerance table (SPEC 11).
+
+    kind: ``"relative"`` (|m/ref - 1| <= bound), ``"absolute"`` (|m - ref| <= bound),
+    ``"interval"`` (bound = (lo, hi) contains m), ``"equals"`` (m == ref),
+    ``"max"`` (m <= bound; for error metrics whose reference is 0).
+    """
+    metric: str
+    reference: object
+    kind: str
+    bound: object
+    at: str = ""
+
+    def error(self, value):
+        if self.kind == "relative":
+            return abs(value / self.reference - 1.0)
+        if self.kind in ("absolute",):
+            return abs(value - self.reference)
+        if self.kind == "max":
+            return value
+        return None
+
+    def passed(self, value):
+        if value is None or (isinstance(value, float) and not np.isfinite(value)):
+            return False
+        if self.kind == "equals":
+            return value == self.reference
+        if self.kind == "interval":
+            return self.bound[0] <= value <= self.bound[1]
+        return self.error(value) <= self.bound
+
+    def describe(self):
+        if self.kind == "relative":
+            return f"within {100 * self.bound:g} % of {self.reference:g}"
+        if self.kind == "absolute":
+            return f"within {self.bound:g} of {self.reference:g}"
+        if self.kind == "max":
+            return f"<= {self.bound:g}"
+        if self.kind == "interval":
+            return f"in [{self.bound[0]:g}, {self.bound[1]:g}]"
+        return f"== {self.reference!r}"
+
+    def as_dict(self):
+        b = list(self.bound) if isinstance(self.bound, tuple) else self.bound
+        return {"metric": self.metric, "reference": self.reference, "kind": self.kind,
+                "bound": b, "at": self.at}
+
+
+def tolerance_table_doc(rows) -> str:
+    lines = ["    ======================  ==========================  ================",
+             "    metric                  must be                     at",
+             "    ======================  ==========================  ================"]
+    for t in rows:
+        lines.append(f"    {t.metric:<22}  {t.describe():<26}  {t.at}")
+    lines.append(lines[0])
+    return "\n".join(lines)
+
+
+def lattice_particles(lo, hi, dx, phase=0, jitter=0.0, seed=0):
+    """Particles on a lattice of spacing dx filling [lo, hi] (optionally jittered)."""
+    x = lattice(lo, hi, dx)
+    if jitter:
+        rng = np.random.default_rng(seed)
+        x = x + rng.uniform(-jitter, jitter, size=x.shape) * dx
+    n = x.shape[0]
+    return Particles(x=x, v=np.zeros_like(x), m=np.ones(n), phase=np.full(n, phase),
+                     id=np.arange(n))
+
+
+def kinetic_energy(model):
+    p = model.particles
+    return 0.5 * float(np.sum(p.m * (p.v**2).sum(axis=1)))

@@ -1,0 +1,78 @@
+"""Hydrostatic column in a closed box (SPEC 10).
+
+Setup: 1 m x 1 m box of water at rest, rho = 1000, mu = 10 Pa s, g = 9.81 m/s^2 downwards,
+no-slip walls, pressure Dirichlet p = 0 on the top wall and Neumann (projection-consistent,
+SPEC 3: under gravity the ghost carries the hydrostatic jump) on the others;
+t_end = 1 s. Reference length: the box width. Reference: p = rho g (H - y);
+``p_l2_error`` = sqrt(mean((p - rho g (H - y))^2)) / (rho g H), ``max_speed`` the largest
+spurious velocity.
+
+Tolerances:
+
+{TOLERANCES}
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..boundaries import ScalarBC
+from ..materials import Fluid
+from ..model import FieldBCs, Model
+from ..params import param
+from ..boundaries import Box
+from ..physics import Gravity, Viscosity
+from ..simulation import Simulation
+from ._common import Tolerance, lattice_particles, tolerance_table_doc
+
+NAME = "hydrostatic"
+REFERENCE_LENGTH = "box width"
+TIME_DEPENDENT = True
+
+
+@dataclass(frozen=True)
+class Params:
+    width: float = param(1.0, unit="m", low=0.0, low_open=True, doc="box width")
+    H: float = param(1.0, unit="m", low=0.0, low_open=True, doc="column height")
+    rho: float = param(1000.0, unit="kg/m^3", low=0.0, low_open=True, doc="density")
+    mu: float = param(10.0, unit="Pa s", low=0.0, low_open=True, doc="viscosity")
+    g: float = param(9.81, unit="m/s^2", low=0.0, doc="gravity (downwards)")
+    resolution: int = param(40, low=6, high=4000, doc="particles across the width")
+    t_end: float = param(1.0, unit="s", low=0.0, low_open=True, doc="end time")
+
+
+TOLERANCES = [
+    Tolerance("p_l2_error", 0.0, "max", 0.005, "resolution=40"),
+]
+__doc__ = __doc__.format(TOLERANCES=tolerance_table_doc(TOLERANCES))
+
+
+def build(p: Params, numerics=None) -> Simulation:
+    dx = p.width / p.resolution
+    parts = lattice_particles((0.0, 0.0), (p.width, p.H), dx)
+    box = Box((0.0, 0.0), (p.width, p.H))
+    bcs = FieldBCs(pressure={"y+": ScalarBC("dirichlet", 0.0)})
+    model = Model(parts, box, dx, [Fluid(rho=p.rho, mu=p.mu)],
+                  [Viscosity(), Gravity((0.0, -p.g))], bcs=bcs, numerics=numerics)
+    sim = Simulation(model, p.t_end)
+    sim.params = p
+
+    def rec(s):
+        s.record(t=s.model.time, p_l2_error=measure(s)["p_l2_error"],
+                 max_speed=float(np.sqrt((s.model.particles.v**2).sum(1)).max()))
+    sim.add_callback(rec, every_time=p.t_end / 50, name="series")
+    return sim
+
+
+def reference(p: Params) -> dict:
+    return {"p_l2_error": 0.0, "p_bottom": p.rho * p.g * p.H}
+
+
+def measure(sim) -> dict:
+    p = sim.params
+    parts = sim.model.particles
+    pe = p.rho * p.g * (p.H - parts.x[:, 1])
+    scale = p.rho * p.g * p.H if p.g > 0 else 1.0
+    return {"p_l2_error": float(np.sqrt(np.mean((parts.p - pe) ** 2)) / scale),
+            "max_speed": float(np.sqrt((parts.v**2).sum(1)).max())}

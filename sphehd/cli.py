@@ -1,0 +1,73 @@
+"""Command line: the only place that parses command lines.
+
+    sphehd list
+    sphehd run CASE [--set KEY=VALUE ...] [--out DIR] [--overwrite] [--quiet]
+    sphehd bench [--sizes N,N,...] [--steps N] [--json FILE]
+
+Exit status: 0 ok, 1 run failed (status "failed" in metrics.json), 2 invalid input.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+
+from .params import ConfigError
+
+
+def _parse_sets(items):
+    out = {}
+    for it in items or ():
+        if "=" not in it:
+            raise ConfigError(f"--set {it!r}: expected KEY=VALUE")
+        k, v = it.split("=", 1)
+        out[k.strip()] = v.strip()
+    return out
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(prog="sphehd", description="ISPH for two-phase EHD flows")
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    sub.add_parser("list", help="print the case names, one a line")
+    r = sub.add_parser("run", help="run a case and write DIR/metrics.json")
+    r.add_argument("case")
+    r.add_argument("--set", action="append", metavar="KEY=VALUE", default=[],
+                   help="set a case or numerics parameter (repeatable)")
+    r.add_argument("--out", default=None, help="run folder (default runs/CASE-TIMESTAMP)")
+    r.add_argument("--overwrite", action="store_true", help="allow a non-empty --out")
+    r.add_argument("--quiet", action="store_true")
+    r.add_argument("--params", action="store_true", help="print the case parameters and exit")
+    b = sub.add_parser("bench", help="time steps of taylor_green at several sizes (JSON)")
+    b.add_argument("--sizes", default="10000,40000,160000")
+    b.add_argument("--steps", type=int, default=5)
+    b.add_argument("--repeats", type=int, default=3)
+    b.add_argument("--json", default=None, help="also write the JSON here")
+    args = ap.parse_args(argv)
+    try:
+        if args.cmd == "list":
+            from .cases import CASES
+            print("\n".join(CASES))
+            return 0
+        if args.cmd == "run":
+            from .runner import run_case
+            if args.params:
+                from .cases import get_case
+                from .params import specs
+                for name, (f, spec) in specs(get_case(args.case).Params).items():
+                    print(f"{name:<14} = {f.default!r:<12} {spec.unit:<8} "
+                          f"{spec.describe():<20} {spec.doc}")
+                return 0
+            res = run_case(args.case, _parse_sets(args.set), out=args.out,
+                           overwrite=args.overwrite, quiet=args.quiet)
+            return 0 if res["status"] == "ok" else 1
+        if args.cmd == "bench":
+            from .bench import main as bench_main
+            return bench_main([int(s) for s in args.sizes.split(",")], args.steps,
+                              args.repeats, args.json)
+    except ConfigError as e:
+        print(f"sphehd: error: {e}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,188 @@
+"""Linear systems: CSR assembly results in, solution and statistics out (SPEC 4).
+
+Every solve in the code goes through :func:`solve` (DESIGN principle 11). The Krylov
+method (``"bicgstab"`` or ``"cg"``, CG only for SPD systems) is preconditioned by one
+V-cycle of a pyamg hierarchy: smoothed aggregation (``"sa"``, default) or Ruge-Stuben
+(``"rs"``). :class:`LinearSolver` keeps the hierarchy across steps (the number of
+unknowns is fixed because ghosts fold into their sources) and rebuilds it when it is
+``max_age`` solves old or when the iteration count rises above ``rebuild_factor`` times
+the count seen right after the last rebuild (plus 2). The matrix the hierarchy was built
+from is part of the solver state, so a restart rebuilds the very same hierarchy.
+
+Singular systems (all-Neumann pressure, SPEC 3): with ``nullspace_constant=True`` the
+right-hand side is projected onto the range (its mean is subtracted; the matrix is
+symmetric so the range is orthogonal to the constants) and the solution's weighted mean
+is removed afterwards.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+
+class SolverError(RuntimeError):
+    """A linear solve did not converge (message says which system and how far it got)."""
+
+
+@dataclass
+class SolveInfo:
+    name: str
+    iterations: int
+    residual: float      # final relative residual ||b - A x|| / ||b||
+    setup_s: float       # AMG setup seconds (0 when the hierarchy was reused)
+    solve_s: float
+    rebuilt: bool
+
+
+def csr_from_arrays(data, indices, indptr, n):
+    A = sp.csr_matrix((data, indices, indptr), shape=(n, n))
+    A.sum_duplicates()
+    return A
+
+
+def _build_hierarchy(A, amg):
+    import pyamg
+    if amg == "sa":
+        return pyamg.smoothed_aggregation_solver(A, symmetry="symmetric", max_coarse=200)
+    if amg == "rs":
+        return pyamg.ruge_stuben_solver(A, max_coarse=200)
+    raise ValueError(f"amg {amg!r} not in ('sa', 'rs')")
+
+
+class LinearSolver:
+    """A named linear system solved repeatedly (PPE, potential, ...), with AMG reuse."""
+
+    def __init__(self, name, method="bicgstab", amg="sa", rtol=1e-8, maxiter=500,
+                 max_age=20, rebuild_factor=1.5):
+        if method not in ("bicgstab", "cg"):
+            raise ValueError(f"solver method {method!r} not in ('bicgstab', 'cg')")
+        if amg not in ("sa", "rs"):
+            raise ValueError(f"amg {amg!r} not in ('sa', 'rs')")
+        self.name = name
+        self.method = method
+        self.amg = amg
+        self.rtol = rtol
+        self.maxiter = maxiter
+        self.max_age = max_age
+        self.rebuild_factor = rebuild_factor
+        self._ml = None
+        self._M = None
+        self.age = 0
+        self.base_iters = None
+        self.last_iters = 0
+        self.A_built = None
+        self.x_prev = None
+
+    # --- state for checkpoints -----------------------------------------------------
+    def state(self) -> dict:
+        st = {"age": self.age, "base_iters": -1 if self.base_iters is None else self.base_iters,
+              "last_iters": self.last_iters}
+        if self.A_built is not None:
+            st.update(A_data=self.A_built.data, A_indices=self.A_built.indices,
+                      A_indptr=self.A_built.indptr, A_n=self.A_built.shape[0])
+        if self.x_prev is not None:
+            st["x_prev"] = self.x_prev
+        return st
+
+    def set_state(self, st: dict) -> None:
+        self.age = int(st["age"])
+        b = int(st["base_iters"])
+        self.base_iters = None if b < 0 else b
+        self.last_iters = int(st["last_iters"])
+        if "A_data" in st:
+            n = int(st["A_n"])
+            self.A_built = sp.csr_matrix((st["A_data"], st["A_indices"], st["A_indptr"]),
+                                         shape=(n, n))
+            self._ml = _build_hierarchy(self.A_built, self.amg)
+            self._M = self._ml.aspreconditioner(cycle="V")
+        self.x_prev = st.get("x_prev")
+
+    # --- solve ---------------------------------------------------------------------
+    def _needs_rebuild(self, A):
+        if self._ml is None or self.A_built is None or self.A_built.shape != A.shape:
+            return True
+        if self.age >= self.max_age:
+            return True
+        if self.base_iters is not None and \
+                self.last_iters > self.rebuild_factor * self.base_iters + 2:
+            return True
+        return False
+
+    def solve(self, A, b, x0=None, nullspace_constant=False, weights=None, b_scale=0.0):
+        return solve(A, b, x0=x0, nullspace_constant=nullspace_constant, weights=weights,
+                     solver=self, b_scale=b_scale)
+
+
+def solve(A, b, x0=None, rtol=None, method=None, amg=None, nullspace_constant=False,
+          weights=None, solver: LinearSolver | None = None, name="system", b_scale=0.0):
+    """Solve ``A x = b``; return ``(x, SolveInfo)``; raise :class:`SolverError` on failure.
+
+    ``solver`` carries the method, tolerance and reusable AMG hierarchy; without it a
+    one-off solver is made from ``rtol``, ``method`` and ``amg``. ``x0`` defaults to the
+    solver's previous solution when the size matches (warm start). ``b_scale`` is the norm
+    the right-hand side would have without cancellation (e.g. for the PPE that of
+    V |v|/(h dt)); residuals below 1e-10 b_scale count as converged, so a right-hand side
+    that is round-off (an exactly divergence-free start) does not chase noise.
+    """
+    if solver is None:
+        solver = LinearSolver(name, method=method or "bicgstab", amg=amg or "sa",
+                              rtol=1e-8 if rtol is None else rtol)
+    n = A.shape[0]
+    b = np.asarray(b, dtype=np.float64)
+    if nullspace_constant:
+        b = b - b.mean()
+    rebuilt = False
+    t0 = time.perf_counter()
+    if solver._needs_rebuild(A):
+        solver._ml = _build_hierarchy(A, solver.amg)
+        solver._M = solver._ml.aspreconditioner(cycle="V")
+        solver.A_built = A.copy()
+        solver.age = 0
+        solver.base_iters = None
+        rebuilt = True
+    setup_s = time.perf_counter() - t0 if rebuilt else 0.0
+    if x0 is None and solver.x_prev is not None and solver.x_prev.shape[0] == n:
+        x0 = solver.x_prev
+    bnorm = float(np.linalg.norm(b))
+    t1 = time.perf_counter()
+    atol = 1e-10 * float(b_scale)
+    if bnorm <= atol:
+        x = np.zeros(n)
+        iters = 0
+        res = 0.0
+    else:
+        count = [0]
+
+        def cb(_xk):
+            count[0] += 1
+
+        kw = dict(x0=x0, rtol=solver.rtol, atol=atol, maxiter=solver.maxiter, M=solver._M,
+                  callback=cb)
+        if solver.method == "cg":
+            x, info = spla.cg(A, b, **kw)
+        else:
+            x, info = spla.bicgstab(A, b, **kw)
+        iters = count[0]
+        res = float(np.linalg.norm(b - A @ x)) / bnorm
+        if not np.all(np.isfinite(x)) or (info != 0 and res * bnorm > 10 * max(solver.rtol * bnorm, atol)):
+            raise SolverError(
+                f"{solver.name}: {solver.method}+{solver.amg} did not converge "
+                f"(info={info}, {iters} iterations, relative residual {res:.3e}, "
+                f"tolerance {solver.rtol:.1e}, {n} unknowns)")
+    if nullspace_constant:
+        if weights is None:
+            x = x - x.mean()
+        else:
+            x = x - np.dot(weights, x) / weights.sum()
+    solve_s = time.perf_counter() - t1
+    solver.age += 1
+    solver.last_iters = iters
+    if rebuilt:
+        solver.base_iters = iters
+    solver.x_prev = x.copy()
+    return x, SolveInfo(name=solver.name, iterations=iters, residual=res, setup_s=setup_s,
+                        solve_s=solve_s, rebuilt=rebuilt)

@@ -1,0 +1,154 @@
+"""Model: particles + box + materials + active terms; advances one step.
+
+The model knows physics and one step; the clock, stop criteria and writers belong to
+:class:`sphehd.simulation.Simulation` (DESIGN principle 8). The fixed order of the stages
+is in :mod:`sphehd.timestepping`.
+"""
+from __future__ import annotations
+
+import time
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .boundaries import Box, ScalarBC, VelocityBC
+from .kernels import KERNEL_CODES, SUPPORT, kernel_w
+from .linalg import LinearSolver
+from .materials import Fluid, property_array
+from .numerics import Numerics
+from .state import Particles
+
+
+@dataclass
+class FieldBCs:
+    """Per-side boundary conditions of each field (SPEC 3). Sides not given default to
+    no-slip velocity and Neumann scalars."""
+    velocity: dict = field(default_factory=dict)
+    pressure: dict = field(default_factory=dict)
+    scalars: dict = field(default_factory=dict)   # field name -> {side: ScalarBC}
+
+    def wall_speed(self):
+        s = 0.0
+        for bc in self.velocity.values():
+            if bc.wall_velocity:
+                s = max(s, float(np.linalg.norm(bc.wall_velocity)))
+        return s
+
+
+@dataclass
+class StepInfo:
+    step: int
+    t: float
+    dt: float
+    limiter: str
+    solves: list
+    max_speed: float
+
+
+class Model:
+    """An ISPH model.
+
+    Parameters
+    ----------
+    particles : Particles
+    box : Box
+    dx : float
+        Initial particle spacing; h = numerics.h_over_dx * dx.
+    fluids : list of Fluid
+        Fluid of each phase index.
+    terms : list
+        Momentum terms (objects with ``acceleration`` and ``max_dt``).
+    bcs : FieldBCs
+    numerics : Numerics
+    """
+
+    def __init__(self, particles: Particles, box: Box, dx: float, fluids, terms=(),
+                 bcs: FieldBCs | None = None, numerics: Numerics | None = None):
+        self.particles = particles
+        self.box = box
+        self.dx = float(dx)
+        self.fluids = list(fluids)
+        self.terms = list(terms)
+        self.bcs = bcs or FieldBCs()
+        self.numerics = numerics or Numerics()
+        self.kind = KERNEL_CODES[self.numerics.kernel]
+        self.h = self.numerics.h_over_dx * self.dx
+        self.rc = SUPPORT * self.h
+        self.dim = particles.dim
+        self.w0 = kernel_w(self.kind, 0.0, self.h, self.dim)
+        self.time = 0.0
+        self.step_count = 0
+        self.timings: dict = {}
+        self.ppe = LinearSolver("ppe", method=self.numerics.ppe_method, amg=self.numerics.amg,
+                                rtol=self.numerics.ppe_rtol,
+                                max_age=self.numerics.amg_max_age)
+        self.last_info: StepInfo | None = None
+        self.ctx = None
+        self._props = {}
+        self.set_masses()
+
+    # -- properties -------------------------------------------------------------------
+    def prop(self, name):
+        """Per-particle array of fluid property ``name``."""
+        if name not in self._props or self._props[name].shape[0] != self.particles.n:
+            self._props[name] = property_array(self.fluids, self.particles.phase, name)
+        return self._props[name]
+
+    def set_masses(self):
+        """Mass per phase so that the initial density from positions is the phase's rho
+        on average (Hu & Adams 2006: each phase keeps its own particle mass)."""
+        from .timestepping import prepare
+        ctx = prepare(self)
+        sumw = 1.0 / self.particles.vol
+        m = np.empty(self.particles.n)
+        for k, fl in enumerate(self.fluids):
+            sel = self.particles.phase == k
+            if sel.any():
+                m[sel] = fl.rho / float(np.mean(sumw[sel]))
+        self.particles.m = m
+        self.particles.rho = m * sumw
+        self.ctx = ctx
+
+    # -- time step ---------------------------------------------------------------------
+    def stable_dt(self):
+        """(dt, name of the active bound) = min over the CFL and every term's bound."""
+        num = self.numerics
+        vmax = max(float(np.sqrt((self.particles.v**2).sum(axis=1).max(initial=0.0))),
+                   self.bcs.wall_speed())
+        bounds = [(num.cfl * self.h / vmax if vmax > 0 else np.inf, "cfl")]
+        for t in self.terms:
+            bounds.append(t.max_dt(self))
+        if num.dt_max > 0:
+            bounds.append((num.dt_max, "dt_max"))
+        dt, name = min(bounds, key=lambda b: b[0])
+        if not np.isfinite(dt):
+            raise RuntimeError("no finite time-step bound: set numerics dt_max")
+        return dt, name
+
+    def step(self, dt=None, limiter=None):
+        from .timestepping import projection_step
+        if dt is None:
+            dt, limiter = self.stable_dt()
+        return projection_step(self, dt, limiter or "given")
+
+    @contextmanager
+    def timer(self, stage):
+        t0 = time.perf_counter()
+        yield
+        self.timings[stage] = self.timings.get(stage, 0.0) + time.perf_counter() - t0
+
+    # -- checkpoint state ----------------------------------------------------------------
+    def state(self) -> dict:
+        st = {"time": self.time, "step_count": self.step_count}
+        for k, v in self.ppe.state().items():
+            st["ppe_" + k] = v
+        return st
+
+    def set_state(self, st: dict):
+        self.time = float(st["time"])
+        self.step_count = int(st["step_count"])
+        self.ppe.set_state({k[4:]: v for k, v in st.items() if k.startswith("ppe_")})
+
+
+__all__ = ["Model", "FieldBCs", "StepInfo", "Fluid", "Box", "ScalarBC", "VelocityBC"]

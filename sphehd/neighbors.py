@@ -1,0 +1,171 @@
+"""Cell-linked-list neighbour search producing a CSR neighbour list.
+
+Rows are the ``n`` fluid particles; columns index the extended set (fluid particles
+followed by their ghosts and periodic images, SPEC 3), so periodicity needs no minimum
+image convention: periodic partners are present as translated copies. For each pair the
+list caches the separation ``dx = x_i - x_j``, the distance ``r``, ``W(r)`` and ``dW/dr``;
+every loop of a step reuses it.
+
+Algorithm: points are binned into cells of side ``rc`` (the kernel support), sorted by
+cell with a stable sort, and each row scans the 3^dim surrounding cells twice (count,
+then fill) in parallel; each pass writes only its own row (gather, DESIGN principle 5).
+"""
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit, prange
+
+from .kernels import kernel_dwdr, kernel_w
+
+
+@dataclass
+class NeighborList:
+    """CSR neighbour list: the neighbours of row ``i`` are ``col[ptr[i]:ptr[i+1]]``."""
+    ptr: np.ndarray   # (n + 1,) int64
+    col: np.ndarray   # (nnz,) int64 into the extended set
+    dx: np.ndarray    # (nnz, dim) x_i - x_j
+    r: np.ndarray     # (nnz,)
+    w: np.ndarray     # (nnz,) W(r_ij)
+    dwdr: np.ndarray  # (nnz,) dW/dr(r_ij) <= 0
+    n: int
+    n_all: int
+
+    @property
+    def nnz(self):
+        return self.col.shape[0]
+
+
+@njit(cache=True)
+def _bin(x_all, lo, cell, ncell):
+    n_all, dim = x_all.shape
+    cid = np.empty(n_all, dtype=np.int64)
+    coords = np.empty((n_all, dim), dtype=np.int64)
+    for i in range(n_all):
+        lin = 0
+        stride = 1
+        for d in range(dim):
+            c = int((x_all[i, d] - lo[d]) / cell)
+            if c < 0:
+                c = 0
+            if c >= ncell[d]:
+                c = ncell[d] - 1
+            coords[i, d] = c
+            lin += c * stride
+            stride *= ncell[d]
+        cid[i] = lin
+    order = np.argsort(cid, kind="mergesort")
+    ntot = 1
+    for d in range(dim):
+        ntot *= ncell[d]
+    start = np.zeros(ntot + 1, dtype=np.int64)
+    for i in range(n_all):
+        start[cid[i] + 1] += 1
+    for c in range(ntot):
+        start[c + 1] += start[c]
+    return coords, order, start
+
+
+@njit(parallel=True, cache=True)
+def _count(x_all, n, coords, order, start, ncell, offsets, rc2):
+    dim = x_all.shape[1]
+    counts = np.zeros(n, dtype=np.int64)
+    for i in prange(n):
+        c = 0
+        for o in range(offsets.shape[0]):
+            lin = 0
+            stride = 1
+            ok = True
+            for d in range(dim):
+                cc = coords[i, d] + offsets[o, d]
+                if cc < 0 or cc >= ncell[d]:
+                    ok = False
+                    break
+                lin += cc * stride
+                stride *= ncell[d]
+            if not ok:
+                continue
+            for k in range(start[lin], start[lin + 1]):
+                j = order[k]
+                if j == i:
+                    continue
+                r2 = 0.0
+                for d in range(dim):
+                    t = x_all[i, d] - x_all[j, d]
+                    r2 += t * t
+                if r2 < rc2:
+                    c += 1
+        counts[i] = c
+    return counts
+
+
+@njit(parallel=True, cache=True)
+def _fill(x_all, n, coords, order, start, ncell, offsets, rc2, ptr, h, kind,
+          col, dxo, ro, wo, dwo):
+    dim = x_all.shape[1]
+    for i in prange(n):
+        c = ptr[i]
+        for o in range(offsets.shape[0]):
+            lin = 0
+            stride = 1
+            ok = True
+            for d in range(dim):
+                cc = coords[i, d] + offsets[o, d]
+                if cc < 0 or cc >= ncell[d]:
+                    ok = False
+                    break
+                lin += cc * stride
+                stride *= ncell[d]
+            if not ok:
+                continue
+            for k in range(start[lin], start[lin + 1]):
+                j = order[k]
+                if j == i:
+                    continue
+                r2 = 0.0
+                for d in range(dim):
+                    t = x_all[i, d] - x_all[j, d]
+                    r2 += t * t
+                if r2 < rc2:
+                    r = np.sqrt(r2)
+                    col[c] = j
+                    for d in range(dim):
+                        dxo[c, d] = x_all[i, d] - x_all[j, d]
+                    ro[c] = r
+                    wo[c] = kernel_w(kind, r, h, dim)
+                    dwo[c] = kernel_dwdr(kind, r, h, dim)
+                    c += 1
+
+
+_OFFSETS = {dim: np.array(list(itertools.product((-1, 0, 1), repeat=dim)), dtype=np.int64)
+            for dim in (1, 2, 3)}
+
+
+def build_neighbors(x_all: np.ndarray, n: int, h: float, kind: int, rc: float | None = None
+                    ) -> NeighborList:
+    """Neighbours (r < rc, default 2h) of the first ``n`` points among all of ``x_all``."""
+    x_all = np.ascontiguousarray(x_all, dtype=np.float64)
+    n_all, dim = x_all.shape
+    rc = 2.0 * h if rc is None else rc
+    lo = x_all.min(axis=0) - 1e-12
+    span = x_all.max(axis=0) - lo
+    ncell = np.maximum(np.floor(span / rc).astype(np.int64), 1)
+    cell = float(rc)
+    # Cells of side >= rc: ncell = floor(span/rc) keeps every cell at least rc wide,
+    # except that the last cell absorbs the remainder (clamped in _bin), which is wider.
+    coords, order, start = _bin(x_all, lo, cell, ncell)
+    offsets = _OFFSETS[dim]
+    rc2 = rc * rc
+    counts = _count(x_all, n, coords, order, start, ncell, offsets, rc2)
+    ptr = np.zeros(n + 1, dtype=np.int64)
+    np.cumsum(counts, out=ptr[1:])
+    nnz = int(ptr[-1])
+    col = np.empty(nnz, dtype=np.int64)
+    dxo = np.empty((nnz, dim))
+    ro = np.empty(nnz)
+    wo = np.empty(nnz)
+    dwo = np.empty(nnz)
+    _fill(x_all, n, coords, order, start, ncell, offsets, rc2, ptr, h, kind, col, dxo, ro, wo, dwo)
+    return NeighborList(ptr=ptr, col=col, dx=dxo, r=ro, w=wo, dwdr=dwo, n=n, n_all=n_all)

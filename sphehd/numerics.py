@@ -1,0 +1,38 @@
+"""The one set of numerical parameters that serves every case (SPEC 12).
+
+A case may change physical parameters and resolution only; a numerical override must be
+declared in the case docstring with its reason and is written to metrics.json. Users can
+still study the numerics with ``--set h_over_dx=1.3`` etc.; such runs record it.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from .params import param
+
+
+@dataclass(frozen=True)
+class Numerics:
+    kernel: str = param("wendland", choices=("wendland", "cubic"),
+                        doc="smoothing kernel (SPEC 2)")
+    h_over_dx: float = param(1.5, low=1.0, high=2.5,
+                             doc="smoothing length over initial spacing (kernels.py says why)")
+    cfl: float = param(0.25, low=0.0, high=1.0, low_open=True, doc="advective dt factor")
+    c_visc: float = param(0.125, low=0.0, high=0.5, low_open=True, doc="viscous dt factor")
+    c_body: float = param(0.25, low=0.0, high=1.0, low_open=True, doc="body-force dt factor")
+    c_cap: float = param(0.5, low=0.0, high=2.0, low_open=True, doc="capillary dt factor")
+    dt_max: float = param(0.0, unit="s", low=0.0, doc="upper bound on dt (0: none)")
+    shift_alpha: float = param(0.05, low=0.0, high=1.0,
+                               doc="Xu (2009) shifting coefficient; 0 disables shifting")
+    ppe_rtol: float = param(1e-6, low=1e-14, high=1e-2, doc="PPE relative tolerance")
+    ppe_method: str = param("cg", choices=("bicgstab", "cg"),
+                            doc="PPE Krylov method (the scaled PPE matrix is symmetric "
+                                "positive semi-definite, so CG applies; BiCGStab broke down "
+                                "on the singular all-Neumann systems)")
+    amg: str = param("sa", choices=("sa", "rs"), doc="AMG: smoothed aggregation or Ruge-Stuben")
+    amg_max_age: int = param(20, low=1, high=100000, doc="rebuild the AMG hierarchy after N solves")
+    grad_correction: bool = param(True, doc="Bonet-Lok correction of the pressure gradient "
+                                            "and of the PPE source divergence")
+
+
+NUMERICS_KEYS = tuple(Numerics.__dataclass_fields__)

@@ -1,0 +1,256 @@
+"""SPH differential operators on a CSR neighbour list (arrays in, arrays out).
+
+All loops are ``prange`` over rows writing only row ``i`` (gather). Columns index the
+extended set (fluid + ghosts); field arrays passed here are extended arrays.
+
+* Difference gradient (SPEC 2): grad f_i = sum_j V_j (f_j - f_i) grad_i W_ij with
+  grad_i W_ij = dW/dr (x_i - x_j)/r_ij; optionally multiplied by the Bonet & Lok (1999)
+  correction matrix B_i^-1, B_i = sum_j V_j grad_i W_ij (x_j - x_i)^T, which makes the
+  gradient of a linear field exact wherever B_i is invertible.
+* Divergence: div v_i = sum_j V_j (v_j - v_i) . grad_i W_ij (same correction).
+* Laplacian-type operator for div(a grad f) (Morris, Fox & Zhu 1997; Hu & Adams 2006):
+  L_i(f) = (1/V_i) sum_j (V_i^2 + V_j^2) a~_ij (f_i - f_j) F_ij, F_ij = (dW/dr)/r_ij < 0,
+  a~_ij = 2 a_i a_j / (a_i + a_j) (harmonic mean, required across interfaces: thesis 2.2.1).
+  On a uniform lattice it reduces to 2 a sum_j V_j (f_i - f_j) F_ij, exact for quadratics.
+* Weighted gradient G_i(f; a) = (1/V_i) sum_j (V_i^2 + V_j^2) (a~_ij / 2) (f_j - f_i) grad_i W_ij:
+  with a = 1/rho this is the Hu & Adams (2006) inter-particle pressure force with the
+  density-weighted pressure p~_ij = (rho_j p_i + rho_i p_j)/(rho_i + rho_j), written in
+  difference form (the term p_i sum_j (V_i^2 + V_j^2) grad W_ij, zero on a regular lattice,
+  is dropped) so that adding a constant to p changes nothing. It uses the same harmonic
+  coefficient as the PPE, so the projection is consistent across density jumps.
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+
+@njit(parallel=True, cache=True)
+def sum_kernel(ptr, w, n, w0):
+    """sum_j W_ij including the self term ``w0 = W(0)``."""
+    out = np.empty(n)
+    for i in prange(n):
+        s = w0
+        for k in range(ptr[i], ptr[i + 1]):
+            s += w[k]
+        out[i] = s
+    return out
+
+
+@njit(cache=True, inline="always")
+def _inv_small(B, out):
+    """Invert a 1x1, 2x2 or 3x3 matrix into ``out``; identity if (near) singular."""
+    dim = B.shape[0]
+    if dim == 1:
+        if abs(B[0, 0]) > 1e-12:
+            out[0, 0] = 1.0 / B[0, 0]
+        else:
+            out[0, 0] = 1.0
+        return
+    if dim == 2:
+        det = B[0, 0] * B[1, 1] - B[0, 1] * B[1, 0]
+        tr = abs(B[0, 0]) + abs(B[1, 1])
+        if abs(det) <= 1e-6 * tr * tr or tr == 0.0:
+            out[0, 0] = 1.0; out[1, 1] = 1.0; out[0, 1] = 0.0; out[1, 0] = 0.0
+            return
+        out[0, 0] = B[1, 1] / det
+        out[1, 1] = B[0, 0] / det
+        out[0, 1] = -B[0, 1] / det
+        out[1, 0] = -B[1, 0] / det
+        return
+    c00 = B[1, 1] * B[2, 2] - B[1, 2] * B[2, 1]
+    c01 = B[1, 2] * B[2, 0] - B[1, 0] * B[2, 2]
+    c02 = B[1, 0] * B[2, 1] - B[1, 1] * B[2, 0]
+    det = B[0, 0] * c00 + B[0, 1] * c01 + B[0, 2] * c02
+    tr = abs(B[0, 0]) + abs(B[1, 1]) + abs(B[2, 2])
+    if abs(det) <= 1e-6 * tr * tr * tr or tr == 0.0:
+        for a in range(3):
+            for b in range(3):
+                out[a, b] = 1.0 if a == b else 0.0
+        return
+    out[0, 0] = c00 / det
+    out[1, 0] = c01 / det
+    out[2, 0] = c02 / det
+    out[0, 1] = (B[0, 2] * B[2, 1] - B[0, 1] * B[2, 2]) / det
+    out[1, 1] = (B[0, 0] * B[2, 2] - B[0, 2] * B[2, 0]) / det
+    out[2, 1] = (B[0, 1] * B[2, 0] - B[0, 0] * B[2, 1]) / det
+    out[0, 2] = (B[0, 1] * B[1, 2] - B[0, 2] * B[1, 1]) / det
+    out[1, 2] = (B[0, 2] * B[1, 0] - B[0, 0] * B[1, 2]) / det
+    out[2, 2] = (B[0, 0] * B[1, 1] - B[0, 1] * B[1, 0]) / det
+
+
+@njit(parallel=True, cache=True)
+def correction_matrices(ptr, col, dx, r, dwdr, vol_all, n):
+    """Bonet-Lok matrices B_i^-1, shape (n, dim, dim)."""
+    dim = dx.shape[1]
+    out = np.empty((n, dim, dim))
+    for i in prange(n):
+        B = np.zeros((dim, dim))
+        for k in range(ptr[i], ptr[i + 1]):
+            j = col[k]
+            f = vol_all[j] * dwdr[k] / r[k]
+            for a in range(dim):
+                for b in range(dim):
+                    # grad_i W_ij (a) times (x_j - x_i)(b) = f dx_a * (-dx_b)
+                    B[a, b] -= f * dx[k, a] * dx[k, b]
+        _inv_small(B, out[i])
+    return out
+
+
+@njit(parallel=True, cache=True)
+def gradient(ptr, col, dx, r, dwdr, f_all, vol_all, n, Linv, use_corr):
+    """Difference gradient of the scalar ``f_all``; shape (n, dim)."""
+    dim = dx.shape[1]
+    out = np.zeros((n, dim))
+    for i in prange(n):
+        g = np.zeros(dim)
+        for k in range(ptr[i], ptr[i + 1]):
+            j = col[k]
+            f = vol_all[j] * (f_all[j] - f_all[i]) * dwdr[k] / r[k]
+            for a in range(dim):
+                g[a] += f * dx[k, a]
+        if use_corr:
+            for a in range(dim):
+                s = 0.0
+                for b in range(dim):
+                    s += Linv[i, a, b] * g[b]
+                out[i, a] = s
+        else:
+            for a in range(dim):
+                out[i, a] = g[a]
+    return out
+
+
+@njit(parallel=True, cache=True)
+def divergence(ptr, col, dx, r, dwdr, v_all, vol_all, n, Linv, use_corr):
+    """Difference divergence of the vector field ``v_all`` (n_all, dim); shape (n,)."""
+    dim = dx.shape[1]
+    out = np.zeros(n)
+    for i in prange(n):
+        G = np.zeros((dim, dim))  # G[a, b] = sum V_j (v_j,b - v_i,b) dW_a
+        for k in range(ptr[i], ptr[i + 1]):
+            j = col[k]
+            f = vol_all[j] * dwdr[k] / r[k]
+            for a in range(dim):
+                for b in range(dim):
+                    G[a, b] += f * dx[k, a] * (v_all[j, b] - v_all[i, b])
+        s = 0.0
+        if use_corr:
+            for a in range(dim):
+                for b in range(dim):
+                    s += Linv[i, a, b] * G[b, a]
+        else:
+            for a in range(dim):
+                s += G[a, a]
+        out[i] = s
+    return out
+
+
+@njit(parallel=True, cache=True)
+def laplacian(ptr, col, r, dwdr, f_all, vol_all, a_all, n, dim, normalize):
+    """L_i(f) for every column of ``f_all`` (n_all, ncomp) with harmonic means of ``a``.
+
+    With ``normalize`` each row is divided by its second-moment sum
+    m_i = -(1/d) (1/V_i) sum_j (V_i^2 + V_j^2)/2 F_ij r_ij^2 (1 in the continuum), which
+    removes the kernel-sum quadrature error (0.8 % on a lattice at h = 1.5 dx) so that
+    quadratic fields are exact on a lattice (Schwaiger 2008 style renormalisation). The
+    PPE matrix is not normalised (that would break its symmetry).
+    """
+    ncomp = f_all.shape[1]
+    out = np.zeros((n, ncomp))
+    for i in prange(n):
+        vi2 = vol_all[i] * vol_all[i]
+        mom = 0.0
+        for k in range(ptr[i], ptr[i + 1]):
+            j = col[k]
+            aij = 2.0 * a_all[i] * a_all[j] / (a_all[i] + a_all[j])
+            vv = vi2 + vol_all[j] * vol_all[j]
+            fij = dwdr[k] / r[k]
+            wgt = vv * aij * fij
+            mom -= 0.5 * vv * fij * r[k] * r[k]
+            for c in range(ncomp):
+                out[i, c] += wgt * (f_all[i, c] - f_all[j, c])
+        scale = vol_all[i]
+        if normalize and mom > 0.0:
+            scale = mom / dim
+        for c in range(ncomp):
+            out[i, c] /= scale
+    return out
+
+
+@njit(parallel=True, cache=True)
+def weighted_gradient(ptr, col, dx, r, dwdr, f_all, vol_all, a_all, n, Linv, use_corr):
+    """G_i(f; a), the pressure-force gradient (module docstring); shape (n, dim)."""
+    dim = dx.shape[1]
+    out = np.zeros((n, dim))
+    for i in prange(n):
+        vi2 = vol_all[i] * vol_all[i]
+        g = np.zeros(dim)
+        for k in range(ptr[i], ptr[i + 1]):
+            j = col[k]
+            aij = a_all[i] * a_all[j] / (a_all[i] + a_all[j])  # half the harmonic mean
+            f = (vi2 + vol_all[j] * vol_all[j]) * aij * (f_all[j] - f_all[i]) * dwdr[k] / r[k]
+            for a in range(dim):
+                g[a] += f * dx[k, a]
+        for a in range(dim):
+            g[a] /= vol_all[i]
+        if use_corr:
+            for a in range(dim):
+                s = 0.0
+                for b in range(dim):
+                    s += Linv[i, a, b] * g[b]
+                out[i, a] = s
+        else:
+            for a in range(dim):
+                out[i, a] = g[a]
+    return out
+
+
+@njit(parallel=True, cache=True)
+def assemble_laplacian(ptr, col, r, dwdr, vol_all, a_all, src_all, sign_all, offset_all, n):
+    """CSR arrays of A = -V_i L_i (symmetric positive semi-definite) with ghosts folded in.
+
+    A ghost value is ``sign * f_src + offset``: its weight goes into its source's column
+    with that sign, and the constant part into ``rhs_extra`` (SPEC 3-4). The system
+    L(f) = g becomes ``A f = -(V g) - rhs_extra``. Rows hold the diagonal first, then one
+    entry per neighbour (duplicates summed by scipy).
+    """
+    nnz = ptr[n]
+    indptr = np.empty(n + 1, dtype=np.int64)
+    for i in prange(n + 1):
+        indptr[i] = ptr[i] + i
+    data = np.empty(nnz + n)
+    indices = np.empty(nnz + n, dtype=np.int64)
+    rhs_extra = np.zeros(n)
+    for i in prange(n):
+        vi2 = vol_all[i] * vol_all[i]
+        base = indptr[i]
+        diag = 0.0
+        extra = 0.0
+        m = 1
+        for k in range(ptr[i], ptr[i + 1]):
+            j = col[k]
+            aij = 2.0 * a_all[i] * a_all[j] / (a_all[i] + a_all[j])
+            wgt = (vi2 + vol_all[j] * vol_all[j]) * aij * dwdr[k] / r[k]   # < 0
+            diag -= wgt
+            data[base + m] = wgt * sign_all[j]
+            indices[base + m] = src_all[j]
+            extra += wgt * offset_all[j]
+            m += 1
+        data[base] = diag
+        indices[base] = i
+        rhs_extra[i] = extra
+    return data, indices, indptr, rhs_extra
+
+
+@njit(parallel=True, cache=True)
+def xu_shift_sum(ptr, col, dx, r, n):
+    """sum_j (x_i - x_j) / r_ij^3 over neighbours (Xu, Stansby & Laurence 2009)."""
+    dim = dx.shape[1]
+    out = np.zeros((n, dim))
+    for i in prange(n):
+        for k in range(ptr[i], ptr[i + 1]):
+            r3 = r[k] * r[k] * r[k]
+            for a in range(dim):
+                out[i, a] += dx[k, a] / r3
+    return out

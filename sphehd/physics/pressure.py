@@ -1,0 +1,87 @@
+"""Pressure projection: PPE assembly, pressure ghosts and the pressure force.
+
+PPE (Cummins & Rudman 1999; SPEC 5 step 5): div(grad p / rho) = div v* / dt with the
+velocity-divergence source, discretised by the Laplacian-type operator of
+:mod:`sphehd.operators` with a = 1/rho and harmonic means (Hu & Adams 2006), rows scaled
+by V_i so that the matrix is symmetric. Ghosts fold into their sources (SPEC 3-4).
+
+Pressure ghosts: Dirichlet sides give p_g = 2 p_wall - p_s; Neumann sides carry the
+projection-consistent gradient dp/dn = rho n.(v*_s - v_wall)/dt, i.e.
+p_g = p_s + rho_s (n.(v*_s - v_wall)/dt) d_sg with d_sg the signed distance from source to
+ghost along the outward normal n (SPEC 3): under gravity this is the hydrostatic jump.
+The wall flux of v* enters through this condition only: in the PPE source the
+ghosts of v* mirror the wall-normal component as even (Neumann) and the tangential ones by
+the velocity rules, so that the flux is not counted twice (a uniform body force then gives
+a zero source and an exactly linear hydrostatic pressure), and the corrected velocity
+has n.v = n.v_wall at the particles next to the wall.
+
+Pressure force (SPEC 5 step 6): v^(n+1) = v* - dt G(p; 1/rho), the Hu & Adams
+inter-particle form with density-weighted pressure in difference form
+(:func:`sphehd.operators.weighted_gradient`), optionally Bonet-Lok corrected.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .. import operators as ops
+from ..boundaries import ScalarBC, VelocityBC
+from ..linalg import csr_from_arrays
+
+
+def has_dirichlet(model):
+    return any(bc.kind == "dirichlet" for s, bc in model.bcs.pressure.items()
+               if model.box.sides.get(s) == "wall")
+
+
+def pressure_ghost_map(model, ctx, v_star, dt):
+    """(sign, offset) of the pressure on each ghost for this step."""
+    g = ctx.ghosts
+    sign = np.ones(g.ng)
+    offset = np.zeros(g.ng)
+    rho_src = model.particles.rho[g.src]
+    vs = v_star[g.src]
+    dim = model.box.dim
+
+    def visit(mask, d, side, xw, xc):
+        bc = model.bcs.pressure.get(side, ScalarBC())
+        if bc.kind == "dirichlet":
+            sign[mask] *= -1.0
+            offset[mask] = 2.0 * bc.wall_value(xw) - offset[mask]
+            return
+        vbc = model.bcs.velocity.get(side, VelocityBC())
+        uw = float(vbc.wall_velocity[d]) if vbc.wall_velocity else 0.0
+        out = -1.0 if side.endswith("-") else 1.0          # outward normal n = out * e_d
+        dsg = 2.0 * np.abs(xc[:, d] - xw[:, d])
+        offset[mask] += rho_src[mask] * out * (vs[mask, d] - uw) / dt * dsg
+
+    g.walk(model.particles.x[g.src], visit)
+    return sign, offset
+
+
+def assemble_ppe(model, ctx, v_star, dt):
+    """Matrix A (SPD or semi-definite), right-hand side b and the pressure ghost map."""
+    nl = ctx.nl
+    n = nl.n
+    g = ctx.ghosts
+    sgn, off = g.vector_map(model.particles.x, model.bcs.velocity, normal_even=True)
+    v_all = g.extend(v_star, sgn, off)
+    div = ops.divergence(nl.ptr, nl.col, nl.dx, nl.r, nl.dwdr, v_all, ctx.vol_all, n,
+                         ctx.Linv, model.numerics.grad_correction)
+    psign, poff = pressure_ghost_map(model, ctx, v_star, dt)
+    sign_all = np.concatenate([np.ones(n), psign])
+    off_all = np.concatenate([np.zeros(n), poff])
+    a_all = 1.0 / ctx.rho_all
+    data, indices, indptr, extra = ops.assemble_laplacian(
+        nl.ptr, nl.col, nl.r, nl.dwdr, ctx.vol_all, a_all, ctx.src_all, sign_all, off_all, n)
+    A = csr_from_arrays(data, indices, indptr, n)
+    b = -(ctx.vol_all[:n] * div / dt) - extra
+    return A, b, (psign, poff), div
+
+
+def pressure_acceleration(model, ctx, p, pmap):
+    """-G(p; 1/rho): the pressure force per unit mass, shape (n, dim)."""
+    nl = ctx.nl
+    p_all = ctx.ghosts.extend(p, *pmap)
+    return -ops.weighted_gradient(nl.ptr, nl.col, nl.dx, nl.r, nl.dwdr, p_all, ctx.vol_all,
+                                  1.0 / ctx.rho_all, nl.n, ctx.Linv,
+                                  model.numerics.grad_correction)

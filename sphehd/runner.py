@@ -1,0 +1,123 @@
+"""Run a case end to end: resolve parameters, build, run, measure, write the outputs.
+
+Outputs (SPEC 11) in the run folder (default ``runs/CASE-YYYYmmdd-HHMMSS``; an existing
+non-empty folder is refused unless ``overwrite``): ``metrics.json`` (scalars and strings:
+case, version, params, numerics, metrics, reference, tolerances, checks, status, steady,
+n_particles, steps, sim_time, wall_s, reference_length, dx), ``series.csv`` and
+``params.json``.
+"""
+from __future__ import annotations
+
+import dataclasses
+import datetime
+import sys
+import time
+from pathlib import Path
+
+from . import __version__
+from .cases import get_case
+from .errors import SimulationError, SolverError
+from .numerics import NUMERICS_KEYS, Numerics
+from .output import write_json, write_series_csv
+from .params import ConfigError, as_dict, resolve
+
+
+def split_overrides(case_mod, overrides: dict):
+    """Separate case parameters from numerics keys; validate both (ConfigError)."""
+    case_keys = set(dataclasses.fields(case_mod.Params) and
+                    (f.name for f in dataclasses.fields(case_mod.Params)))
+    cp, nm = {}, {}
+    for k, v in overrides.items():
+        if k in case_keys:
+            cp[k] = v
+        elif k in NUMERICS_KEYS:
+            nm[k] = v
+        else:
+            from .params import unknown_key
+            raise unknown_key(k, sorted(case_keys) + list(NUMERICS_KEYS))
+    return resolve(case_mod.Params, cp), resolve(Numerics, nm)
+
+
+def prepare_out(case, out, overwrite):
+    if out is None:
+        stamp = datetime.datetime.now().strftime("%Y%m%d-%H%M%S")
+        out = Path("runs") / f"{case}-{stamp}"
+    out = Path(out)
+    if out.exists() and any(out.iterdir()) and not overwrite:
+        raise ConfigError(f"output folder {str(out)!r} exists and is not empty; "
+                          "use --overwrite or another --out")
+    out.mkdir(parents=True, exist_ok=True)
+    return out
+
+
+def run_case(case, overrides=None, out=None, overwrite=False, quiet=False, write=True):
+    """Run ``case`` with ``overrides``; return the metrics.json dict.
+
+    Raises ConfigError for invalid input before anything is compiled or stepped.
+    """
+    mod = get_case(case)
+    params, numerics = split_overrides(mod, dict(overrides or {}))
+    outdir = prepare_out(case, out, overwrite) if write else None
+    t0 = time.perf_counter()
+    sim = mod.build(params, numerics=numerics)
+    status, reason = "ok", ""
+    try:
+        sim.run()
+        metrics = mod.measure(sim)
+    except (SimulationError, SolverError) as e:
+        status, reason = "failed", str(e)
+        metrics = {}
+    wall = time.perf_counter() - t0
+    ref = mod.reference(params)
+    checks = []
+    for tol in mod.TOLERANCES:
+        val = metrics.get(tol.metric)
+        checks.append({**tol.as_dict(), "value": val,
+                       "error": tol.error(val) if val is not None else None,
+                       "passed": bool(tol.passed(val)) if val is not None else False})
+    steady = metrics.pop("steady", None)
+    model = sim.model
+    result = {
+        "case": case, "version": __version__, "status": status, "reason": reason,
+        "params": as_dict(params), "numerics": as_dict(numerics),
+        "metrics": metrics, "reference": ref, "tolerances": checks,
+        "steady": steady, "n_particles": model.particles.n, "steps": model.step_count,
+        "sim_time": model.time, "wall_s": wall, "reference_length": mod.REFERENCE_LENGTH,
+        "dx": model.dx, "out": str(outdir) if outdir else None,
+        "command": " ".join(sys.argv),
+    }
+    if write:
+        write_json(outdir / "params.json", {"case": case, **as_dict(params),
+                                            **{k: v for k, v in as_dict(numerics).items()
+                                               if v != getattr(Numerics(), k)}})
+        write_series_csv(outdir / "series.csv", sim.series)
+        write_json(outdir / "metrics.json", result)
+    if not quiet:
+        print(summary(result))
+    return result
+
+
+def summary(result) -> str:
+    lines = [f"{result['case']}: status {result['status']}"
+             + (f" ({result['reason']})" if result["reason"] else ""),
+             f"  {result['n_particles']} particles, {result['steps']} steps, "
+             f"t = {result['sim_time']:.6g} s, wall {result['wall_s']:.1f} s"]
+    for c in result["tolerances"]:
+        val = c["value"]
+        vs = "n/a" if val is None else f"{val:.6g}"
+        err = "" if c["error"] is None else f" (error {c['error']:.3g})"
+        mark = "PASS" if c["passed"] else "FAIL"
+        tol = {"relative": f"rel. tol {c['bound']:g}", "absolute": f"abs. tol {c['bound']:g}",
+               "max": f"must be <= {c['bound']:g}", "interval": f"must be in {c['bound']}",
+               "equals": f"must equal {c['reference']!r}"}[c["kind"]]
+        lines.append(f"  {c['metric']:<22} {vs:>12}  reference {c['reference']!r}{err}, "
+                     f"{tol} at {c['at']}: {mark}")
+    others = [k for k in result["metrics"] if k not in {c["metric"] for c in result["tolerances"]}]
+    for k in others:
+        v = result["metrics"][k]
+        lines.append(f"  {k:<22} {v:>12.6g}" if isinstance(v, float) else f"  {k:<22} {v}")
+    if result["steady"] is not None:
+        lines.append(f"  steady: {result['steady']}")
+    if result.get("out"):
+        lines.append(f"  outputs in {result['out']}")
+    return "\n".join(lines)

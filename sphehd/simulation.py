@@ -1,0 +1,101 @@
+"""Simulation: the clock, stop criteria and callbacks/writers on schedules.
+
+``Simulation(model, stop_time)`` advances ``model`` with its stable time step, never
+stepping past ``stop_time``; callbacks run every N steps or every T seconds of simulated
+time (DESIGN principle 8, after Oceananigans' ``Simulation``). A case may add a
+``stop_when(sim) -> bool`` criterion (e.g. a steady-state test).
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass
+class Callback:
+    fn: object
+    every_steps: int = 0
+    every_time: float = 0.0
+    name: str = ""
+    next_time: float = 0.0
+
+
+class Simulation:
+    def __init__(self, model, stop_time, max_steps=None, stop_when=None):
+        self.model = model
+        self.stop_time = float(stop_time)
+        self.max_steps = max_steps
+        self.stop_when = stop_when
+        self.callbacks: list[Callback] = []
+        self.series: dict = {}
+        self.wall_s = 0.0
+        self.stopped_by = None
+        self.progress = None        # object with update(t) and close(), e.g. a tqdm bar
+
+    def add_callback(self, fn, every_steps=0, every_time=0.0, name=""):
+        """Call ``fn(sim)`` every ``every_steps`` steps or ``every_time`` simulated seconds
+        (and once at the start)."""
+        if not every_steps and not every_time:
+            every_steps = 1
+        self.callbacks.append(Callback(fn, every_steps, every_time, name or fn.__name__,
+                                       self.model.time))
+
+    def record(self, **values):
+        """Append values to named time series (collected in ``series.csv``)."""
+        for k, v in values.items():
+            self.series.setdefault(k, []).append(float(v))
+
+    def _run_callbacks(self, force=False):
+        m = self.model
+        for cb in self.callbacks:
+            due = force
+            if cb.every_steps and m.step_count % cb.every_steps == 0:
+                due = True
+            if cb.every_time and m.time >= cb.next_time - 1e-12 * max(1.0, abs(cb.next_time)):
+                due = True
+                while cb.next_time <= m.time + 1e-12 * max(1.0, abs(m.time)):
+                    cb.next_time += cb.every_time
+            if due:
+                cb.fn(self)
+
+    def done(self):
+        m = self.model
+        eps = 1e-12 * max(1.0, self.stop_time)
+        if m.time >= self.stop_time - eps:
+            self.stopped_by = "stop_time"
+            return True
+        if self.max_steps is not None and m.step_count >= self.max_steps:
+            self.stopped_by = "max_steps"
+            return True
+        if self.stop_when is not None and self.stop_when(self):
+            self.stopped_by = "stop_when"
+            return True
+        return False
+
+    def run(self):
+        m = self.model
+        t0 = time.perf_counter()
+        if m.step_count == 0:
+            self._run_callbacks(force=True)
+        try:
+            while not self.done():
+                dt, limiter = m.stable_dt()
+                remaining = self.stop_time - m.time
+                if dt >= remaining:
+                    dt, limiter = remaining, limiter + "+stop"
+                elif dt > 0.5 * remaining:
+                    dt = 0.5 * remaining       # avoid a tiny last step
+                m.step(dt, limiter)
+                self._run_callbacks()
+                if self.progress is not None:
+                    self.progress.update(m.time)
+        finally:
+            self.wall_s += time.perf_counter() - t0
+            if self.progress is not None:
+                self.progress.close()
+        return self
+
+    def series_arrays(self):
+        return {k: np.asarray(v) for k, v in self.series.items()}

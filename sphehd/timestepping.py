@@ -1,0 +1,130 @@
+"""The projection step: fixed, named stages in one place (DESIGN principle 3; SPEC 5).
+
+1. ghosts and neighbours; density and volume from positions (Hu & Adams 2006),
+   correction matrices, ghost velocities                       [``prepare``]
+2. (thermal, 3. electric stages: added by later terms)
+4. predictor  v* = v^n + dt sum(active term accelerations)
+5. PPE        div(grad p / rho) = div v* / dt                   [physics.pressure]
+6. corrector  v^(n+1) = v* - dt G(p; 1/rho)
+   move       x^(n+1) = x^n + dt (v^n + v^(n+1)) / 2 + dr      [physics.shifting]
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import operators as ops
+from .boundaries import Ghosts, make_ghosts
+from .errors import SimulationError
+from .model import StepInfo
+from .neighbors import NeighborList, build_neighbors
+from .physics import pressure, shifting
+
+
+@dataclass
+class StepContext:
+    """Arrays shared by the stages of one step (extended = fluid followed by ghosts)."""
+    ghosts: Ghosts
+    x_all: np.ndarray
+    src_all: np.ndarray
+    nl: NeighborList
+    vol_all: np.ndarray
+    rho_all: np.ndarray
+    mu_all: np.ndarray
+    Linv: np.ndarray
+    vsign: np.ndarray
+    voff: np.ndarray
+    v_all: np.ndarray
+
+
+def prepare(model) -> StepContext:
+    """Stage 1 at the current positions."""
+    p = model.particles
+    n = p.n
+    with model.timer("ghosts"):
+        ghosts = make_ghosts(p.x, model.box, model.rc)
+        x_all = np.concatenate([p.x, ghosts.x])
+        src_all = ghosts.src_all
+    with model.timer("neighbours"):
+        nl = build_neighbors(x_all, n, model.h, model.kind, model.rc)
+    with model.timer("properties"):
+        sumw = ops.sum_kernel(nl.ptr, nl.w, n, model.w0)
+        p.vol = 1.0 / sumw
+        p.rho = p.m * sumw
+        vol_all = p.vol[src_all]
+        rho_all = p.rho[src_all]
+        mu_all = model.prop("mu")[src_all]
+        Linv = ops.correction_matrices(nl.ptr, nl.col, nl.dx, nl.r, nl.dwdr, vol_all, n)
+        vsign, voff = ghosts.vector_map(p.x, model.bcs.velocity)
+        v_all = ghosts.extend(p.v, vsign, voff)
+    return StepContext(ghosts=ghosts, x_all=x_all, src_all=src_all, nl=nl, vol_all=vol_all,
+                       rho_all=rho_all, mu_all=mu_all, Linv=Linv, vsign=vsign, voff=voff,
+                       v_all=v_all)
+
+
+def projection_step(model, dt: float, limiter: str) -> StepInfo:
+    p = model.particles
+    ctx = prepare(model)
+    model.ctx = ctx
+    # 4. predictor
+    with model.timer("forces"):
+        acc = np.zeros_like(p.v)
+        for term in model.terms:
+            acc += term.acceleration(model, ctx)
+        v_star = p.v + dt * acc
+    # 5. pressure Poisson equation
+    with model.timer("assembly"):
+        A, b, pmap_parts, _ = pressure.assemble_ppe(model, ctx, v_star, dt)
+    singular = not pressure.has_dirichlet(model)
+    vmax_star = float(np.sqrt((v_star**2).sum(axis=1).max(initial=0.0)))
+    b_scale = float(np.linalg.norm(p.vol)) * max(vmax_star, 1e-300) / (model.h * dt)
+    pres, info = model.ppe.solve(A, b, nullspace_constant=singular, weights=p.vol,
+                                 b_scale=b_scale)
+    model.timings["amg_setup"] = model.timings.get("amg_setup", 0.0) + info.setup_s
+    model.timings["solve"] = model.timings.get("solve", 0.0) + info.solve_s
+    # 6. corrector and move
+    with model.timer("correct"):
+        v_new = v_star + dt * pressure.pressure_acceleration(model, ctx, pres, pmap_parts)
+    with model.timer("move"):
+        if not np.all(np.isfinite(v_new)):
+            i = int(np.nonzero(~np.isfinite(v_new).all(axis=1))[0][0])
+            raise SimulationError("non-finite velocity", step=model.step_count + 1,
+                                  t=model.time + dt, index=i, position=p.x[i])
+        x_new = p.x + 0.5 * dt * (p.v + v_new)
+        vmax = float(np.sqrt((v_new**2).sum(axis=1).max(initial=0.0)))
+        dr = shifting.xu_shift(model, ctx, vmax, dt)
+        if dr is not None:
+            v_all = ctx.ghosts.extend(v_new, ctx.vsign, ctx.voff)
+            p_all = ctx.ghosts.extend(pres, *pmap_parts)
+            fields = [np.ascontiguousarray(v_all[:, c]) for c in range(p.dim)] + [p_all]
+            corrected = shifting.correct_fields(model, ctx, dr, fields)
+            v_new = np.stack(corrected[: p.dim], axis=1)
+            pres = corrected[p.dim]
+            x_new += dr
+        model.box.wrap(x_new)
+        _check_walls(model, x_new, dt)
+        p.x = x_new
+        p.v = v_new
+        p.p = pres
+    model.time += dt
+    model.step_count += 1
+    info_step = StepInfo(step=model.step_count, t=model.time, dt=dt, limiter=limiter,
+                         solves=[info], max_speed=vmax)
+    model.last_info = info_step
+    return info_step
+
+
+def _check_walls(model, x, dt):
+    box = model.box
+    lo = np.asarray(box.lo, float)
+    hi = np.asarray(box.hi, float)
+    for d in range(box.dim):
+        if box.periodic(d):
+            continue
+        bad = (x[:, d] < lo[d]) | (x[:, d] > hi[d])
+        if bad.any():
+            i = int(np.nonzero(bad)[0][0])
+            raise SimulationError(f"particle crossed a wall on axis {'xyz'[d]}",
+                                  step=model.step_count + 1, t=model.time + dt, index=i,
+                                  position=x[i])

@@ -1,0 +1,56 @@
+import json
+import subprocess
+import sys
+
+import pytest
+
+from sphehd import ConfigError
+from sphehd.runner import run_case
+
+
+def cli(*args):
+    return subprocess.run([sys.executable, "-m", "sphehd", *args], capture_output=True,
+                          text=True, timeout=600)
+
+
+def test_list_prints_cases():
+    r = cli("list")
+    assert r.returncode == 0
+    assert {"poiseuille", "couette", "taylor_green", "lid_cavity", "hydrostatic"} <= \
+        set(r.stdout.split())
+
+
+def test_bad_set_value_is_named_error():
+    r = cli("run", "poiseuille", "--set", "resolution=-3")
+    assert r.returncode == 2
+    assert "resolution" in r.stderr and "allowed range" in r.stderr
+    r = cli("run", "poiseuille", "--set", "resolutoin=20")
+    assert r.returncode == 2 and "did you mean 'resolution'" in r.stderr
+    r = cli("run", "poiseuille", "--set", "nu=abc")
+    assert r.returncode == 2 and "'nu'" in r.stderr
+    r = cli("run", "nosuchcase")
+    assert r.returncode == 2 and "unknown case" in r.stderr
+
+
+def test_config_error_from_python_before_stepping():
+    with pytest.raises(ConfigError, match="h_over_dx"):
+        run_case("couette", {"h_over_dx": 7}, write=False)
+    with pytest.raises(ValueError):
+        run_case("couette", {"t_end": 0}, write=False)
+
+
+def test_run_writes_metrics_json(tmp_path):
+    out = tmp_path / "run"
+    r = cli("run", "hydrostatic", "--set", "resolution=12", "--set", "t_end=0.1",
+            "--out", str(out))
+    assert r.returncode == 0, r.stderr
+    m = json.loads((out / "metrics.json").read_text())
+    for key in ("case", "version", "params", "metrics", "reference", "n_particles", "steps",
+                "sim_time", "wall_s", "status", "tolerances", "numerics"):
+        assert key in m
+    assert m["params"]["resolution"] == 12 and m["status"] == "ok"
+    assert "p_l2_error" in m["metrics"] and ("PASS" in r.stdout or "FAIL" in r.stdout)
+    assert (out / "series.csv").read_text().splitlines()[0].startswith("t,")
+    # an existing non-empty folder is refused without --overwrite
+    r2 = cli("run", "hydrostatic", "--set", "resolution=12", "--out", str(out))
+    assert r2.returncode == 2 and "--overwrite" in r2.stderr

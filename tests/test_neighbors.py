@@ -1,0 +1,58 @@
+import numpy as np
+import pytest
+from scipy.spatial import cKDTree
+
+from sphehd.boundaries import Box, make_ghosts
+from sphehd.kernels import WENDLAND_C2
+from sphehd.neighbors import build_neighbors
+from sphehd.state import lattice
+
+
+def pairs_from_list(nl, src_all=None):
+    out = set()
+    for i in range(nl.n):
+        for k in range(nl.ptr[i], nl.ptr[i + 1]):
+            j = int(nl.col[k]) if src_all is None else int(src_all[nl.col[k]])
+            out.add((min(i, j), max(i, j)))
+    return out
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+@pytest.mark.parametrize("layout", ["random", "lattice"])
+def test_pairs_match_ckdtree(dim, layout):
+    rng = np.random.default_rng(3)
+    if layout == "random":
+        x = rng.random((1500 if dim == 2 else 2500, dim))
+    else:
+        x = lattice([0] * dim, [1] * dim, 1 / 20 if dim == 2 else 1 / 10)
+    h = 0.04 if dim == 2 else 0.07
+    nl = build_neighbors(x, x.shape[0], h, WENDLAND_C2)
+    ref = cKDTree(x).query_pairs(2 * h, output_type="set")
+    # cKDTree uses r <= rc, we use r < rc; lattice pairs exactly at rc are measure-zero here
+    # except on lattices, so compare with the strict set
+    d = {p for p in ref if np.linalg.norm(x[p[0]] - x[p[1]]) < 2 * h}
+    assert pairs_from_list(nl) == d
+    # cached data are consistent
+    k = np.arange(nl.nnz)
+    rows = np.repeat(np.arange(nl.n), np.diff(nl.ptr))
+    np.testing.assert_allclose(nl.dx, x[rows] - x[nl.col[k]])
+    np.testing.assert_allclose(nl.r, np.linalg.norm(nl.dx, axis=1))
+
+
+@pytest.mark.parametrize("layout", ["random", "lattice"])
+def test_periodic_pairs_match_ckdtree_boxsize(layout):
+    rng = np.random.default_rng(5)
+    L = 1.0
+    x = rng.random((1200, 2)) * L if layout == "random" else lattice([0, 0], [L, L], L / 25)
+    h = 0.035
+    box = Box((0.0, 0.0), (L, L), {s: "periodic" for s in ("x-", "x+", "y-", "y+")})
+    g = make_ghosts(x, box, 2 * h)
+    nl = build_neighbors(np.concatenate([x, g.x]), x.shape[0], h, WENDLAND_C2)
+    ref = cKDTree(x, boxsize=L).query_pairs(2 * h, output_type="set")
+
+    def pdist(a, b):
+        d = np.abs(x[a] - x[b])
+        d = np.minimum(d, L - d)
+        return np.linalg.norm(d)
+    ref = {p for p in ref if pdist(*p) < 2 * h}
+    assert pairs_from_list(nl, g.src_all) == ref

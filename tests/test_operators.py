@@ -1,0 +1,118 @@
+import numpy as np
+import pytest
+
+from sphehd import operators as ops
+from sphehd.boundaries import Box, ScalarBC, make_ghosts
+from sphehd.kernels import WENDLAND_C2, kernel_w
+from sphehd.neighbors import build_neighbors
+from sphehd.state import lattice
+
+
+def setup(jitter=0.0, n=30, periodic=False):
+    dx = 1.0 / n
+    x = lattice([0, 0], [1, 1], dx)
+    rng = np.random.default_rng(1)
+    x = x + rng.uniform(-jitter, jitter, x.shape) * dx
+    h = 1.5 * dx
+    sides = {s: "periodic" for s in ("x-", "x+", "y-", "y+")} if periodic else {}
+    box = Box((0.0, 0.0), (1.0, 1.0), sides)
+    g = make_ghosts(x, box, 2 * h)
+    x_all = np.concatenate([x, g.x])
+    nl = build_neighbors(x_all, x.shape[0], h, WENDLAND_C2)
+    sumw = ops.sum_kernel(nl.ptr, nl.w, nl.n, kernel_w(WENDLAND_C2, 0.0, h, 2))
+    vol = 1.0 / sumw
+    vol_all = vol[g.src_all]
+    Linv = ops.correction_matrices(nl.ptr, nl.col, nl.dx, nl.r, nl.dwdr, vol_all, nl.n)
+    return x, x_all, g, nl, vol_all, Linv, h
+
+
+def bulk(x, h):
+    return np.all((x > 2 * h) & (x < 1 - 2 * h), axis=1)
+
+
+@pytest.mark.parametrize("jitter", [0.0, 0.2])
+def test_corrected_gradient_of_linear_field_is_exact_in_bulk(jitter):
+    x, x_all, g, nl, vol_all, Linv, h = setup(jitter)
+    a = np.array([1.7, -0.6])
+    f_all = x_all @ a + 3.0
+    gr = ops.gradient(nl.ptr, nl.col, nl.dx, nl.r, nl.dwdr, f_all, vol_all, nl.n, Linv, True)
+    m = bulk(x, h)
+    np.testing.assert_allclose(gr[m], np.broadcast_to(a, gr[m].shape), atol=1e-12)
+    # the same with a constant added: the difference form does not see it
+    gr2 = ops.gradient(nl.ptr, nl.col, nl.dx, nl.r, nl.dwdr, f_all + 1e3, vol_all, nl.n, Linv,
+                       True)
+    np.testing.assert_allclose(gr2[m], gr[m], atol=1e-9)
+    # uncorrected gradient is not exact on jittered particles (the test can fail)
+    raw = ops.gradient(nl.ptr, nl.col, nl.dx, nl.r, nl.dwdr, f_all, vol_all, nl.n, Linv, False)
+    if jitter:
+        assert np.abs(raw[m] - a).max() > 1e-3
+
+
+def test_corrected_divergence_of_linear_field():
+    x, x_all, g, nl, vol_all, Linv, h = setup(0.2)
+    v_all = np.stack([2 * x_all[:, 0] + x_all[:, 1], -0.5 * x_all[:, 1]], axis=1)
+    div = ops.divergence(nl.ptr, nl.col, nl.dx, nl.r, nl.dwdr, v_all, vol_all, nl.n, Linv, True)
+    m = bulk(x, h)
+    np.testing.assert_allclose(div[m], 1.5, atol=1e-11)
+
+
+def test_laplacian_of_quadratic_field():
+    """L(f; a = 1) of f = x^2 + 3 y^2 (Laplacian 8) in the bulk: raw, 0.77 % off on a
+    lattice (kernel-sum quadrature error at h = 1.5 dx); normalised, exact on a lattice.
+    On disordered particles the Morris form is inconsistent (error proportional to the
+    disorder, measured 8.8 % mean / 50 % max at 2 % jitter): this is why shifting is on."""
+    for jitter, norm, tol_mean, tol_max in ((0.0, False, 0.01, 0.01), (0.0, True, 1e-9, 1e-9),
+                                            (0.02, True, 0.13, 0.75)):
+        x, x_all, g, nl, vol_all, Linv, h = setup(jitter)
+        f_all = (x_all[:, 0] ** 2 + 3 * x_all[:, 1] ** 2)[:, None]
+        a = np.ones(x_all.shape[0])
+        lap = ops.laplacian(nl.ptr, nl.col, nl.r, nl.dwdr, f_all, vol_all, a, nl.n, 2,
+                            norm)[:, 0]
+        m = bulk(x, h)
+        err = np.abs(lap[m] / 8.0 - 1.0)
+        assert np.mean(err) < tol_mean and err.max() < tol_max, (jitter, norm, err.mean(),
+                                                                  err.max())
+
+
+def test_laplacian_harmonic_mean_of_coefficient():
+    """div(a grad f) = 0 for a layered coefficient (a = 1 | 4) and the piecewise-linear f
+    with continuous flux a f' = 4. Harmonic inter-particle means give a residual within
+    5 % of the one-sided flux scale a f'/dx (measured 4.6 %) and much less than the
+    arithmetic mean (thesis 2.2.1)."""
+    x, x_all, g, nl, vol_all, Linv, h = setup(0.0, n=40, periodic=True)
+    a_all = np.where(x_all[:, 1] < 0.5, 1.0, 4.0)
+    y = x_all[:, 1]
+    f = np.where(y < 0.5, 4 * y, 2.0 + (y - 0.5))[:, None]
+    lap = ops.laplacian(nl.ptr, nl.col, nl.r, nl.dwdr, f, vol_all, a_all, nl.n, 2, False)[:, 0]
+    m = (x[:, 1] > 2 * h) & (x[:, 1] < 1 - 2 * h)     # away from the periodic seam
+    scale = 4 / (1 / 40)
+    assert np.abs(lap[m]).max() < 0.05 * scale
+    # the same operator with arithmetic means, in NumPy
+    rows = np.repeat(np.arange(nl.n), np.diff(nl.ptr))
+    j = nl.col
+    vi, vj = vol_all[rows], vol_all[j]
+    ar = 0.5 * (a_all[rows] + a_all[j])
+    terms = (vi**2 + vj**2) * ar * nl.dwdr / nl.r * (f[rows, 0] - f[j, 0])
+    lap_ar = np.bincount(rows, terms, minlength=nl.n) / vol_all[: nl.n]
+    assert np.abs(lap[m]).max() < 0.5 * np.abs(lap_ar[m]).max()
+
+
+def test_ppe_matrix_symmetric_with_mirror_ghosts():
+    x, x_all, g, nl, vol_all, Linv, h = setup(0.15)
+    from sphehd.linalg import csr_from_arrays
+    n = nl.n
+    for bcs in ({}, {"y+": ScalarBC("dirichlet", 2.0)}):
+        sign, off = g.scalar_map(x, bcs)
+        sign_all = np.concatenate([np.ones(n), sign])
+        off_all = np.concatenate([np.zeros(n), off])
+        a_all = np.ones(x_all.shape[0])
+        data, ind, ptr, extra = ops.assemble_laplacian(nl.ptr, nl.col, nl.r, nl.dwdr, vol_all,
+                                                       a_all, g.src_all, sign_all, off_all, n)
+        A = csr_from_arrays(data, ind, ptr, n)
+        assert abs(A - A.T).max() <= 1e-12 * abs(A).max()
+        f = np.random.default_rng(0).random(n)
+        # A f + extra equals -V L(f) computed from explicit ghost values
+        f_all = g.extend(f, sign, off)[:, None]
+        lap = ops.laplacian(nl.ptr, nl.col, nl.r, nl.dwdr, f_all, vol_all, a_all, n, 2, False)[:, 0]
+        np.testing.assert_allclose(A @ f + extra, -vol_all[:n] * lap, rtol=1e-10,
+                                   atol=1e-10 * abs(vol_all[:n] * lap).max())
