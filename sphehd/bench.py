@@ -1,0 +1,113 @@
+"""Benchmark: step time of ``taylor_green`` at several sizes, per stage, as JSON.
+
+    sphehd bench [--sizes 10000,40000,160000] [--steps 5] [--repeats 3] [--json FILE]
+    python -m sphehd.bench
+
+For each size: median wall seconds per step over ``repeats`` timed blocks of ``steps``
+steps after one warm-up step, seconds per stage per step, PPE iterations per step; and
+the start-up time (process start to the first completed step) with a cold Numba cache
+(a fresh cache folder) and with a warm one, each measured in a new process.
+Timings use the same numerics as validation runs (SPEC 12).
+"""
+from __future__ import annotations
+
+import json
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+
+def machine():
+    import numba
+    cpu = platform.processor() or ""
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    cpu = line.split(":", 1)[1].strip()
+                    break
+    except OSError:
+        pass
+    return {"cpu": cpu, "cores": os.cpu_count(), "numba_threads": numba.get_num_threads(),
+            "python": platform.python_version(), "numba": numba.__version__}
+
+
+def time_size(n_target, steps, repeats):
+    from .cases import taylor_green as tg
+    from .params import resolve
+    res = max(8, int(round(np.sqrt(n_target))))
+    sim = tg.build(resolve(tg.Params, {"resolution": res}))
+    m = sim.model
+    m.step()                       # warm-up (compilation, AMG setup)
+    per_step, stages, iters = [], [], []
+    for _ in range(repeats):
+        before = dict(m.timings)
+        t0 = time.perf_counter()
+        for _ in range(steps):
+            info = m.step()
+            iters.append(info.solves[0].iterations)
+        wall = (time.perf_counter() - t0) / steps
+        per_step.append(wall)
+        st = {k: (m.timings[k] - before.get(k, 0.0)) / steps for k in m.timings}
+        st["python_other"] = wall - sum(st.values())
+        stages.append(st)
+    med = statistics.median(per_step)
+    k = per_step.index(sorted(per_step)[len(per_step) // 2])
+    return {"particles": m.particles.n, "resolution": res, "steps": steps * repeats,
+            "wall_s_per_step_median": med, "wall_s_per_step_all": per_step,
+            "stage_s_per_step": {k2: round(v, 6) for k2, v in stages[k].items()},
+            "ppe_iterations_median": statistics.median(iters),
+            "particle_steps_per_s": m.particles.n / med}
+
+
+_START = r"""
+import time, sys
+t0 = float(sys.argv[1])
+from sphehd.cases import taylor_green as tg
+from sphehd.params import resolve
+sim = tg.build(resolve(tg.Params, {"resolution": 40}))
+sim.model.step()
+print(time.time() - t0)
+"""
+
+
+def startup(cache_dir):
+    env = dict(os.environ, NUMBA_CACHE_DIR=cache_dir)
+    out = subprocess.run([sys.executable, "-c", _START, repr(time.time())], env=env,
+                         capture_output=True, text=True, check=True)
+    return float(out.stdout.strip().splitlines()[-1])
+
+
+def main(sizes=(10000, 40000, 160000), steps=5, repeats=3, json_path=None):
+    with tempfile.TemporaryDirectory() as cache:
+        cold = startup(cache)
+        warm = [startup(cache) for _ in range(3)]
+    result = {"machine": machine(), "case": "taylor_green",
+              "startup_s": {"cold_cache": cold, "warm_cache_median": statistics.median(warm)},
+              "sizes": []}
+    for n in sizes:
+        result["sizes"].append(time_size(n, steps, repeats))
+        print(f"# {result['sizes'][-1]['particles']} particles: "
+              f"{1e3 * result['sizes'][-1]['wall_s_per_step_median']:.1f} ms/step",
+              file=sys.stderr)
+    s = result["sizes"]
+    if len(s) >= 2:
+        result["scaling_exponent"] = float(np.polyfit(
+            np.log([r["particles"] for r in s]),
+            np.log([r["wall_s_per_step_median"] for r in s]), 1)[0])
+    text = json.dumps(result, indent=2)
+    print(text)
+    if json_path:
+        from .output import atomic_write_bytes
+        atomic_write_bytes(json_path, (text + "\n").encode())
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
