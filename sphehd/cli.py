@@ -2,9 +2,12 @@
 
     sphehd list
     sphehd run CASE [--set KEY=VALUE ...] [--out DIR] [--overwrite] [--quiet]
+               [--checkpoint-every N] [--snapshot-every N | --snapshot-dt T] [--no-vtk]
+    sphehd resume RUN_DIR [--t-end T]
     sphehd bench [--sizes N,N,...] [--steps N] [--json FILE]
 
-Exit status: 0 ok, 1 run failed (status "failed" in metrics.json), 2 invalid input.
+Exit status: 0 ok, 1 run failed (status "failed" in metrics.json), 2 invalid input,
+130 interrupted by Ctrl-C (a checkpoint is written; ``sphehd resume`` continues).
 """
 from __future__ import annotations
 
@@ -24,6 +27,12 @@ def _parse_sets(items):
     return out
 
 
+def _code(res):
+    if res.get("interrupted"):
+        return 130
+    return 0 if res["status"] == "ok" else 1
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(prog="sphehd", description="ISPH for two-phase EHD flows")
     sub = ap.add_subparsers(dest="cmd", required=True)
@@ -36,6 +45,17 @@ def main(argv=None):
     r.add_argument("--overwrite", action="store_true", help="allow a non-empty --out")
     r.add_argument("--quiet", action="store_true")
     r.add_argument("--params", action="store_true", help="print the case parameters and exit")
+    r.add_argument("--checkpoint-every", type=int, default=0, metavar="N",
+                   help="write DIR/checkpoint.npz every N steps")
+    r.add_argument("--snapshot-every", type=int, default=0, metavar="N",
+                   help="write a snapshot (npz + VTK) every N steps")
+    r.add_argument("--snapshot-dt", type=float, default=0.0, metavar="T",
+                   help="write a snapshot every T seconds of simulated time")
+    r.add_argument("--no-vtk", action="store_true", help="snapshots as npz only")
+    rs = sub.add_parser("resume", help="continue a run from its checkpoint")
+    rs.add_argument("run_dir")
+    rs.add_argument("--t-end", type=float, default=None)
+    rs.add_argument("--quiet", action="store_true")
     b = sub.add_parser("bench", help="time steps of taylor_green at several sizes (JSON)")
     b.add_argument("--sizes", default="10000,40000,160000")
     b.add_argument("--steps", type=int, default=5)
@@ -57,8 +77,14 @@ def main(argv=None):
                           f"{spec.describe():<20} {spec.doc}")
                 return 0
             res = run_case(args.case, _parse_sets(args.set), out=args.out,
-                           overwrite=args.overwrite, quiet=args.quiet)
-            return 0 if res["status"] == "ok" else 1
+                           overwrite=args.overwrite, quiet=args.quiet,
+                           checkpoint_every=args.checkpoint_every,
+                           snapshot_every=args.snapshot_every, snapshot_dt=args.snapshot_dt,
+                           vtk=not args.no_vtk)
+            return _code(res)
+        if args.cmd == "resume":
+            from .runner import resume_run
+            return _code(resume_run(args.run_dir, t_end=args.t_end, quiet=args.quiet))
         if args.cmd == "bench":
             from .bench import main as bench_main
             return bench_main([int(s) for s in args.sizes.split(",")], args.steps,

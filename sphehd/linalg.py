@@ -38,19 +38,34 @@ class SolveInfo:
     rebuilt: bool
 
 
-def csr_from_arrays(data, indices, indptr, n):
-    A = sp.csr_matrix((data, indices, indptr), shape=(n, n))
-    A.sum_duplicates()
+def csr_from_arrays(data, indices, indptr, n, canonical=True):
+    """CSR matrix from arrays; ``canonical``: rows already sorted with no duplicates
+    (as :func:`sphehd.operators.assemble_laplacian` makes them), so nothing is re-sorted."""
+    A = sp.csr_matrix((data, indices, indptr.astype(np.int32) if indptr[-1] < 2**31 else indptr),
+                      shape=(n, n), copy=False)
+    if canonical:
+        A.has_canonical_format = True
+    else:
+        A.sum_duplicates()
     return A
 
 
 def _build_hierarchy(A, amg):
+    """pyamg hierarchy of A. pyamg's spectral-radius estimate starts from a random vector
+    of NumPy's global generator, so the same matrix gave different hierarchies (and
+    restarts that were not bitwise reproducible); we seed it for the build and restore
+    the caller's generator state afterwards."""
     import pyamg
-    if amg == "sa":
-        return pyamg.smoothed_aggregation_solver(A, symmetry="symmetric", max_coarse=200)
-    if amg == "rs":
+    if amg not in ("sa", "rs"):
+        raise ValueError(f"amg {amg!r} not in ('sa', 'rs')")
+    state = np.random.get_state()
+    np.random.seed(20261214)
+    try:
+        if amg == "sa":
+            return pyamg.smoothed_aggregation_solver(A, symmetry="symmetric", max_coarse=200)
         return pyamg.ruge_stuben_solver(A, max_coarse=200)
-    raise ValueError(f"amg {amg!r} not in ('sa', 'rs')")
+    finally:
+        np.random.set_state(state)
 
 
 class LinearSolver:
@@ -97,7 +112,7 @@ class LinearSolver:
             n = int(st["A_n"])
             self.A_built = sp.csr_matrix((st["A_data"], st["A_indices"], st["A_indptr"]),
                                          shape=(n, n))
-            self._ml = _build_hierarchy(self.A_built, self.amg)
+            self._ml = _build_hierarchy(self.A_built.copy(), self.amg)
             self._M = self._ml.aspreconditioner(cycle="V")
         self.x_prev = st.get("x_prev")
 
@@ -138,9 +153,9 @@ def solve(A, b, x0=None, rtol=None, method=None, amg=None, nullspace_constant=Fa
     rebuilt = False
     t0 = time.perf_counter()
     if solver._needs_rebuild(A):
-        solver._ml = _build_hierarchy(A, solver.amg)
-        solver._M = solver._ml.aspreconditioner(cycle="V")
         solver.A_built = A.copy()
+        solver._ml = _build_hierarchy(solver.A_built.copy(), solver.amg)
+        solver._M = solver._ml.aspreconditioner(cycle="V")
         solver.age = 0
         solver.base_iters = None
         rebuilt = True

@@ -80,6 +80,7 @@ class Model:
         self.time = 0.0
         self.step_count = 0
         self.timings: dict = {}
+        self.workspace: dict = {}      # reusable neighbour-list buffers
         self.ppe = LinearSolver("ppe", method=self.numerics.ppe_method, amg=self.numerics.amg,
                                 rtol=self.numerics.ppe_rtol,
                                 max_age=self.numerics.amg_max_age)

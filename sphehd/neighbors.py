@@ -143,9 +143,29 @@ _OFFSETS = {dim: np.array(list(itertools.product((-1, 0, 1), repeat=dim)), dtype
             for dim in (1, 2, 3)}
 
 
-def build_neighbors(x_all: np.ndarray, n: int, h: float, kind: int, rc: float | None = None
-                    ) -> NeighborList:
-    """Neighbours (r < rc, default 2h) of the first ``n`` points among all of ``x_all``."""
+def _buffers(workspace, nnz, dim):
+    """Output arrays of length nnz, reused across steps from ``workspace`` (a dict) when
+    it is given: fresh allocations of tens of MB cost more in page faults than the fill."""
+    if workspace is None:
+        return (np.empty(nnz, dtype=np.int64), np.empty((nnz, dim)), np.empty(nnz),
+                np.empty(nnz), np.empty(nnz))
+    cap = workspace.get("cap", 0)
+    if cap < nnz or workspace.get("dim") != dim:
+        cap = int(nnz * 1.2) + 16
+        workspace.update(cap=cap, dim=dim, col=np.empty(cap, dtype=np.int64),
+                         dx=np.empty((cap, dim)), r=np.empty(cap), w=np.empty(cap),
+                         dwdr=np.empty(cap))
+    return (workspace["col"][:nnz], workspace["dx"][:nnz], workspace["r"][:nnz],
+            workspace["w"][:nnz], workspace["dwdr"][:nnz])
+
+
+def build_neighbors(x_all: np.ndarray, n: int, h: float, kind: int, rc: float | None = None,
+                    workspace: dict | None = None) -> NeighborList:
+    """Neighbours (r < rc, default 2h) of the first ``n`` points among all of ``x_all``.
+
+    With a ``workspace`` dict the output arrays are views of buffers kept there and are
+    overwritten by the next call with the same workspace.
+    """
     x_all = np.ascontiguousarray(x_all, dtype=np.float64)
     n_all, dim = x_all.shape
     rc = 2.0 * h if rc is None else rc
@@ -162,10 +182,6 @@ def build_neighbors(x_all: np.ndarray, n: int, h: float, kind: int, rc: float | 
     ptr = np.zeros(n + 1, dtype=np.int64)
     np.cumsum(counts, out=ptr[1:])
     nnz = int(ptr[-1])
-    col = np.empty(nnz, dtype=np.int64)
-    dxo = np.empty((nnz, dim))
-    ro = np.empty(nnz)
-    wo = np.empty(nnz)
-    dwo = np.empty(nnz)
+    col, dxo, ro, wo, dwo = _buffers(workspace, nnz, dim)
     _fill(x_all, n, coords, order, start, ncell, offsets, rc2, ptr, h, kind, col, dxo, ro, wo, dwo)
     return NeighborList(ptr=ptr, col=col, dx=dxo, r=ro, w=wo, dwdr=dwo, n=n, n_all=n_all)

@@ -212,19 +212,20 @@ def assemble_laplacian(ptr, col, r, dwdr, vol_all, a_all, src_all, sign_all, off
 
     A ghost value is ``sign * f_src + offset``: its weight goes into its source's column
     with that sign, and the constant part into ``rhs_extra`` (SPEC 3-4). The system
-    L(f) = g becomes ``A f = -(V g) - rhs_extra``. Rows hold the diagonal first, then one
-    entry per neighbour (duplicates summed by scipy).
+    L(f) = g becomes ``A f = -(V g) - rhs_extra``. Each row is sorted by column and
+    duplicate columns (a ghost whose source is also a neighbour, or the row itself) are
+    summed here, so the CSR arrays are canonical and scipy need not sort them.
     """
-    nnz = ptr[n]
-    indptr = np.empty(n + 1, dtype=np.int64)
+    rowlen = np.empty(n, dtype=np.int64)
+    tmp_base = np.empty(n + 1, dtype=np.int64)
     for i in prange(n + 1):
-        indptr[i] = ptr[i] + i
-    data = np.empty(nnz + n)
-    indices = np.empty(nnz + n, dtype=np.int64)
+        tmp_base[i] = ptr[i] + i
+    tdata = np.empty(ptr[n] + n)
+    tind = np.empty(ptr[n] + n, dtype=np.int64)
     rhs_extra = np.zeros(n)
     for i in prange(n):
         vi2 = vol_all[i] * vol_all[i]
-        base = indptr[i]
+        base = tmp_base[i]
         diag = 0.0
         extra = 0.0
         m = 1
@@ -233,13 +234,44 @@ def assemble_laplacian(ptr, col, r, dwdr, vol_all, a_all, src_all, sign_all, off
             aij = 2.0 * a_all[i] * a_all[j] / (a_all[i] + a_all[j])
             wgt = (vi2 + vol_all[j] * vol_all[j]) * aij * dwdr[k] / r[k]   # < 0
             diag -= wgt
-            data[base + m] = wgt * sign_all[j]
-            indices[base + m] = src_all[j]
+            tdata[base + m] = wgt * sign_all[j]
+            tind[base + m] = src_all[j]
             extra += wgt * offset_all[j]
             m += 1
-        data[base] = diag
-        indices[base] = i
+        tdata[base] = diag
+        tind[base] = i
         rhs_extra[i] = extra
+        # insertion sort of the row by column, then merge duplicates in place
+        for a in range(base + 1, base + m):
+            c = tind[a]
+            v = tdata[a]
+            b = a - 1
+            while b >= base and tind[b] > c:
+                tind[b + 1] = tind[b]
+                tdata[b + 1] = tdata[b]
+                b -= 1
+            tind[b + 1] = c
+            tdata[b + 1] = v
+        w = base
+        for a in range(base + 1, base + m):
+            if tind[a] == tind[w]:
+                tdata[w] += tdata[a]
+            else:
+                w += 1
+                tind[w] = tind[a]
+                tdata[w] = tdata[a]
+        rowlen[i] = w - base + 1
+    indptr = np.zeros(n + 1, dtype=np.int64)
+    for i in range(n):
+        indptr[i + 1] = indptr[i] + rowlen[i]
+    data = np.empty(indptr[n])
+    indices = np.empty(indptr[n], dtype=np.int32)
+    for i in prange(n):
+        s0 = tmp_base[i]
+        d0 = indptr[i]
+        for a in range(rowlen[i]):
+            data[d0 + a] = tdata[s0 + a]
+            indices[d0 + a] = tind[s0 + a]
     return data, indices, indptr, rhs_extra
 
 

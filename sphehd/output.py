@@ -71,3 +71,132 @@ def read_series_csv(path):
         keys = f.readline().strip().split(",")
     data = np.genfromtxt(path, delimiter=",", skip_header=1, ndmin=2)
     return {k: data[:, i] for i, k in enumerate(keys)}
+
+
+def atomic_savez(path, **arrays):
+    """np.savez to a temporary file, then os.replace (the previous file stays readable
+    until the new one is complete)."""
+    import io
+    buf = io.BytesIO()
+    np.savez(buf, **arrays)
+    atomic_write_bytes(path, buf.getvalue())
+
+
+# --- snapshots and ParaView files -----------------------------------------------------
+
+def snapshot_arrays(model) -> dict:
+    """Fluid-particle fields of a snapshot (ghosts excluded)."""
+    p = model.particles
+    out = {"x": p.x, "v": p.v, "p": p.p, "rho": p.rho, "vol": p.vol, "m": p.m,
+           "phase": p.phase, "id": p.id}
+    for k, a in p.fields.items():
+        out[k] = a
+    return out
+
+
+class SnapshotWriter:
+    """Writes ``snapshots/snap_NNNNNN.npz`` (time, step, params and every particle array)
+    and, with ``vtk=True``, ``vtk/snap_NNNNNN.vtu`` plus the ``run.pvd`` collection with
+    the simulated times, via pyevtk (point data: every field; vectors as 3-component)."""
+
+    def __init__(self, outdir, params: dict, vtk=True):
+        self.outdir = Path(outdir)
+        self.params_json = json.dumps(params, default=_jsonable)
+        self.vtk = vtk
+        self.entries = []          # (step, time, vtu relative path)
+        (self.outdir / "snapshots").mkdir(parents=True, exist_ok=True)
+        if vtk:
+            (self.outdir / "vtk").mkdir(parents=True, exist_ok=True)
+
+    def __call__(self, sim):
+        m = sim.model
+        arrays = snapshot_arrays(m)
+        name = f"snap_{m.step_count:07d}"
+        atomic_savez(self.outdir / "snapshots" / f"{name}.npz", time=np.float64(m.time),
+                     step=np.int64(m.step_count), params=np.array(self.params_json), **arrays)
+        if self.vtk:
+            self._write_vtu(name, arrays, m.time)
+            self.entries.append((m.step_count, float(m.time), f"vtk/{name}.vtu"))
+            self._write_pvd()
+
+    def _write_vtu(self, name, arrays, t):
+        from pyevtk.hl import pointsToVTK
+        x = arrays["x"]
+        n, dim = x.shape
+        coords = [np.ascontiguousarray(x[:, d]) for d in range(dim)]
+        while len(coords) < 3:
+            coords.append(np.zeros(n))
+        data = {}
+        for k, a in arrays.items():
+            if k == "x":
+                continue
+            a = np.asarray(a)
+            if a.ndim == 1:
+                data[k] = np.ascontiguousarray(a, dtype=np.float64)
+            elif a.ndim == 2:
+                comps = [np.ascontiguousarray(a[:, d], dtype=np.float64) for d in range(a.shape[1])]
+                while len(comps) < 3:
+                    comps.append(np.zeros(n))
+                data[k] = tuple(comps[:3])
+        tmp = self.outdir / "vtk" / f".{name}.tmp"
+        pointsToVTK(str(tmp), *coords, data=data)
+        os.replace(str(tmp) + ".vtu", self.outdir / "vtk" / f"{name}.vtu")
+
+    def _write_pvd(self):
+        lines = ['<?xml version="1.0"?>',
+                 '<VTKFile type="Collection" version="0.1" byte_order="LittleEndian">',
+                 "  <Collection>"]
+        for step, t, rel in self.entries:
+            lines.append(f'    <DataSet timestep="{float(t)!r}" group="" part="0" file="{rel}"/>')
+        lines += ["  </Collection>", "</VTKFile>", ""]
+        atomic_write_bytes(self.outdir / "run.pvd", "\n".join(lines).encode())
+
+
+def load(run_dir):
+    """Everything a notebook needs from a run folder: ``metrics`` (dict), ``series``
+    (dict of arrays from series.csv), ``snapshots`` (list of dicts of arrays, in step
+    order, with ``time`` and ``step``)."""
+    run_dir = Path(run_dir)
+    out = {"metrics": None, "series": {}, "snapshots": []}
+    if (run_dir / "metrics.json").exists():
+        out["metrics"] = json.loads((run_dir / "metrics.json").read_text())
+    if (run_dir / "series.csv").exists():
+        out["series"] = read_series_csv(run_dir / "series.csv")
+    for f in sorted((run_dir / "snapshots").glob("snap_*.npz")):
+        with np.load(f) as z:
+            snap = {k: z[k] for k in z.files if k != "params"}
+        snap["time"] = float(snap["time"])
+        snap["step"] = int(snap["step"])
+        out["snapshots"].append(snap)
+    return out
+
+
+def read_vtu(path) -> dict:
+    """Read back a .vtu written by pyevtk (raw appended data): ``{"points": (n, 3),
+    name: array}``. Used by the tests to check what ParaView will be given."""
+    import xml.etree.ElementTree as ET
+    raw = Path(path).read_bytes()
+    start = raw.index(b"<AppendedData")
+    head = raw[:start] + b"</VTKFile>"
+    root = ET.fromstring(head)
+    byte_order = "<" if root.get("byte_order", "LittleEndian") == "LittleEndian" else ">"
+    hdr = {"UInt32": "u4", "UInt64": "u8"}[root.get("header_type", "UInt64")]
+    data0 = raw.index(b"_", raw.index(b">", start)) + 1
+    types = {"Float64": "f8", "Float32": "f4", "Int32": "i4", "Int64": "i8", "UInt8": "u1",
+             "Int8": "i1", "UInt32": "u4", "UInt64": "u8"}
+    out = {}
+    piece = root.find(".//Piece")
+    out["n_points"] = int(piece.get("NumberOfPoints"))
+    for sec, prefix in ((piece.find("Points"), "points"), (piece.find("PointData"), "")):
+        if sec is None:
+            continue
+        for da in sec.findall("DataArray"):
+            off = data0 + int(da.get("offset"))
+            nbytes = int(np.frombuffer(raw[off:off + int(hdr[1])], dtype=byte_order + hdr)[0])
+            arr = np.frombuffer(raw[off + int(hdr[1]):off + int(hdr[1]) + nbytes],
+                                dtype=byte_order + types[da.get("type")])
+            ncomp = int(da.get("NumberOfComponents", "1"))
+            if ncomp > 1:
+                arr = arr.reshape(-1, ncomp)
+            out[prefix or da.get("Name")] = arr
+    return out

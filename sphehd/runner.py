@@ -18,7 +18,8 @@ from . import __version__
 from .cases import get_case
 from .errors import SimulationError, SolverError
 from .numerics import NUMERICS_KEYS, Numerics
-from .output import write_json, write_series_csv
+from .checkpoint import checkpoint_path, read_meta, restore, write_checkpoint
+from .output import SnapshotWriter, write_json, write_series_csv
 from .params import ConfigError, as_dict, resolve
 
 
@@ -50,23 +51,90 @@ def prepare_out(case, out, overwrite):
     return out
 
 
-def run_case(case, overrides=None, out=None, overwrite=False, quiet=False, write=True):
+def run_case(case, overrides=None, out=None, overwrite=False, quiet=False, write=True,
+             checkpoint_every=0, snapshot_every=0, snapshot_dt=0.0, vtk=True):
     """Run ``case`` with ``overrides``; return the metrics.json dict.
 
     Raises ConfigError for invalid input before anything is compiled or stepped.
+    ``checkpoint_every`` N writes ``checkpoint.npz`` every N steps; ``snapshot_every`` N
+    steps or ``snapshot_dt`` simulated seconds write snapshots (npz, and VTK unless
+    ``vtk=False``).
     """
     mod = get_case(case)
     params, numerics = split_overrides(mod, dict(overrides or {}))
+    for name, val in (("checkpoint_every", checkpoint_every), ("snapshot_every", snapshot_every),
+                      ("snapshot_dt", snapshot_dt)):
+        if val < 0:
+            raise ConfigError(f"{name} = {val!r} must be >= 0")
+    if (checkpoint_every or snapshot_every or snapshot_dt) and not write:
+        raise ConfigError("checkpoints and snapshots need an output folder (write=True)")
     outdir = prepare_out(case, out, overwrite) if write else None
     t0 = time.perf_counter()
     sim = mod.build(params, numerics=numerics)
+    meta = {"case": case, "params": as_dict(params), "numerics": as_dict(numerics),
+            "checkpoint_every": checkpoint_every, "snapshot_every": snapshot_every,
+            "snapshot_dt": snapshot_dt, "vtk": vtk}
+    if write:
+        write_json(outdir / "params.json", {"case": case, **as_dict(params),
+                                            **{k: v for k, v in as_dict(numerics).items()
+                                               if v != getattr(Numerics(), k)}})
+        write_json(outdir / "run.json", meta)
+    _attach(sim, outdir, meta)
+    return _finish(mod, case, sim, params, numerics, outdir, meta, t0, quiet, write)
+
+
+def _attach(sim, outdir, meta):
+    if meta["snapshot_every"] or meta["snapshot_dt"]:
+        w = SnapshotWriter(outdir, {"case": meta["case"], **meta["params"]}, vtk=meta["vtk"])
+        sim.add_callback(w, every_steps=meta["snapshot_every"], every_time=meta["snapshot_dt"],
+                         name="snapshots")
+    if meta["checkpoint_every"]:
+        def ckpt(s):
+            if s.model.step_count > 0:
+                write_checkpoint(s, checkpoint_path(outdir), meta)
+        sim.add_callback(ckpt, every_steps=meta["checkpoint_every"], name="checkpoint")
+
+
+def resume_run(run_dir, t_end=None, quiet=False):
+    """Continue the run in ``run_dir`` from its checkpoint (optionally to a new t_end)."""
+    run_dir = Path(run_dir)
+    cp = checkpoint_path(run_dir)
+    if not cp.exists():
+        raise ConfigError(f"no checkpoint in {str(run_dir)!r} (run with --checkpoint-every N)")
+    meta = read_meta(cp)
+    case = meta["case"]
+    mod = get_case(case)
+    overrides = dict(meta["params"])
+    if t_end is not None:
+        overrides["t_end"] = t_end
+    params = resolve(mod.Params, overrides)
+    numerics = resolve(Numerics, meta["numerics"])
+    meta["params"] = as_dict(params)
+    t0 = time.perf_counter()
+    sim = mod.build(params, numerics=numerics)
+    _attach(sim, run_dir, meta)
+    restore(sim, cp)
+    if t_end is not None:
+        sim.stop_time = float(t_end)
+    return _finish(mod, case, sim, params, numerics, run_dir, meta, t0, quiet, True)
+
+
+def _finish(mod, case, sim, params, numerics, outdir, meta, t0, quiet, write):
     status, reason = "ok", ""
+    interrupted = False
     try:
         sim.run()
         metrics = mod.measure(sim)
     except (SimulationError, SolverError) as e:
         status, reason = "failed", str(e)
         metrics = {}
+    except KeyboardInterrupt as e:
+        interrupted = True
+        status, reason = "failed", f"interrupted by the user ({e})"
+        metrics = {}
+        if write:
+            write_checkpoint(sim, checkpoint_path(outdir), meta)
+            reason += f"; checkpoint written, continue with: sphehd resume {outdir}"
     wall = time.perf_counter() - t0
     ref = mod.reference(params)
     checks = []
@@ -84,16 +152,14 @@ def run_case(case, overrides=None, out=None, overwrite=False, quiet=False, write
         "steady": steady, "n_particles": model.particles.n, "steps": model.step_count,
         "sim_time": model.time, "wall_s": wall, "reference_length": mod.REFERENCE_LENGTH,
         "dx": model.dx, "out": str(outdir) if outdir else None,
-        "command": " ".join(sys.argv),
+        "command": " ".join(sys.argv), "interrupted": interrupted,
     }
     if write:
-        write_json(outdir / "params.json", {"case": case, **as_dict(params),
-                                            **{k: v for k, v in as_dict(numerics).items()
-                                               if v != getattr(Numerics(), k)}})
         write_series_csv(outdir / "series.csv", sim.series)
         write_json(outdir / "metrics.json", result)
     if not quiet:
         print(summary(result))
+    result["_sim"] = sim
     return result
 
 

@@ -7,6 +7,8 @@ time (DESIGN principle 8, after Oceananigans' ``Simulation``). A case may add a
 """
 from __future__ import annotations
 
+import signal
+import threading
 import time
 from dataclasses import dataclass
 
@@ -33,6 +35,7 @@ class Simulation:
         self.wall_s = 0.0
         self.stopped_by = None
         self.progress = None        # object with update(t) and close(), e.g. a tqdm bar
+        self._interrupted = False
 
     def add_callback(self, fn, every_steps=0, every_time=0.0, name=""):
         """Call ``fn(sim)`` every ``every_steps`` steps or ``every_time`` simulated seconds
@@ -75,12 +78,24 @@ class Simulation:
         return False
 
     def run(self):
+        """Advance to the stop time. Ctrl-C (SIGINT) is honoured between steps: the step
+        under way completes and KeyboardInterrupt is raised with the state consistent, so
+        the caller can write a checkpoint."""
         m = self.model
         t0 = time.perf_counter()
         if m.step_count == 0:
             self._run_callbacks(force=True)
+        old = None
+        if threading.current_thread() is threading.main_thread():
+            def handler(signum, frame):
+                self._interrupted = True
+            old = signal.signal(signal.SIGINT, handler)
         try:
             while not self.done():
+                if self._interrupted:
+                    self._interrupted = False
+                    raise KeyboardInterrupt(f"interrupted at step {m.step_count}, "
+                                            f"t = {m.time:.6g} s")
                 dt, limiter = m.stable_dt()
                 remaining = self.stop_time - m.time
                 if dt >= remaining:
@@ -92,6 +107,8 @@ class Simulation:
                 if self.progress is not None:
                     self.progress.update(m.time)
         finally:
+            if old is not None:
+                signal.signal(signal.SIGINT, old)
             self.wall_s += time.perf_counter() - t0
             if self.progress is not None:
                 self.progress.close()

@@ -47,7 +47,7 @@ def prepare(model) -> StepContext:
         x_all = np.concatenate([p.x, ghosts.x])
         src_all = ghosts.src_all
     with model.timer("neighbours"):
-        nl = build_neighbors(x_all, n, model.h, model.kind, model.rc)
+        nl = build_neighbors(x_all, n, model.h, model.kind, model.rc, model.workspace)
     with model.timer("properties"):
         sumw = ops.sum_kernel(nl.ptr, nl.w, n, model.w0)
         p.vol = 1.0 / sumw

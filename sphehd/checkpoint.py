@@ -1,0 +1,61 @@
+"""Checkpoint and restart.
+
+A checkpoint holds everything the next steps depend on, so a resumed run gives bitwise
+the same particle arrays as the uninterrupted one (SPEC 12): the particle arrays, the
+model clock, the PPE solver state (warm-start vector, AMG hierarchy age and the matrix it
+was built from, so the same hierarchy is rebuilt), the callbacks' next due times and the
+recorded series. It is written atomically (temporary file, then ``os.replace``): the
+previous checkpoint stays readable until the new one is complete.
+"""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from .output import _jsonable, atomic_savez
+from .state import Particles
+
+CHECKPOINT = "checkpoint.npz"
+
+
+def write_checkpoint(sim, path, meta: dict):
+    m = sim.model
+    arrays = {}
+    for k, a in m.particles.arrays().items():
+        arrays["p_" + k] = a
+    for k, v in m.state().items():
+        arrays["m_" + k] = np.asarray(v)
+    for k, v in sim.series.items():
+        arrays["s_" + k] = np.asarray(v, dtype=np.float64)
+    meta = dict(meta, callbacks_next_time=[cb.next_time for cb in sim.callbacks],
+                series_keys=list(sim.series))
+    arrays["meta"] = np.array(json.dumps(meta, default=_jsonable))
+    atomic_savez(path, **arrays)
+
+
+def read_meta(path) -> dict:
+    with np.load(path) as z:
+        return json.loads(str(z["meta"]))
+
+
+def restore(sim, path):
+    """Put the state of checkpoint ``path`` into a freshly built ``sim``."""
+    with np.load(path) as z:
+        meta = json.loads(str(z["meta"]))
+        parts = Particles.from_arrays({k[2:]: z[k] for k in z.files if k.startswith("p_")})
+        mstate = {k[2:]: z[k] for k in z.files if k.startswith("m_")}
+        series = {k: z["s_" + k].tolist() for k in meta["series_keys"]}
+    m = sim.model
+    m.particles = parts
+    m._props = {}
+    m.set_state(mstate)
+    sim.series = series
+    for cb, t in zip(sim.callbacks, meta["callbacks_next_time"]):
+        cb.next_time = float(t)
+    return meta
+
+
+def checkpoint_path(run_dir):
+    return Path(run_dir) / CHECKPOINT

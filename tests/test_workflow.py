@@ -1,0 +1,98 @@
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+import xml.etree.ElementTree as ET
+
+import numpy as np
+import pytest
+
+import sphehd
+from sphehd.checkpoint import checkpoint_path
+from sphehd.output import atomic_write_bytes, read_vtu
+from sphehd.runner import resume_run, run_case
+
+CASE = ("taylor_green", {"resolution": 24, "t_end": 0.2})
+
+
+def test_restart_is_bitwise_identical(tmp_path, monkeypatch):
+    """A run that crashes after step 7 (last checkpoint at step 5) and is resumed ends with
+    bitwise the same particle arrays as the uninterrupted run (default threads and solver
+    settings, AMG hierarchy reused across the restart)."""
+    from sphehd.simulation import Simulation
+    full = run_case(CASE[0], CASE[1], out=tmp_path / "full", quiet=True)["_sim"]
+    done = Simulation.done
+
+    def crashing(self):
+        if self.model.step_count == 7:
+            raise RuntimeError("simulated crash")
+        return done(self)
+    monkeypatch.setattr(Simulation, "done", crashing)
+    with pytest.raises(RuntimeError, match="simulated crash"):
+        run_case(CASE[0], CASE[1], out=tmp_path / "part", quiet=True, checkpoint_every=5)
+    monkeypatch.setattr(Simulation, "done", done)
+    resumed = resume_run(tmp_path / "part", quiet=True)["_sim"]
+    a, b = full.model.particles, resumed.model.particles
+    assert full.model.step_count == resumed.model.step_count > 7
+    for name in ("x", "v", "p", "rho", "vol", "id"):
+        assert np.array_equal(getattr(a, name), getattr(b, name)), name
+    assert full.series["kinetic_energy"] == resumed.series["kinetic_energy"]
+
+
+def test_atomic_write_keeps_previous_file_on_crash(tmp_path, monkeypatch):
+    target = tmp_path / "checkpoint.npz"
+    atomic_write_bytes(target, b"old complete checkpoint")
+
+    def boom(*a, **k):
+        raise OSError(28, "No space left on device")
+    monkeypatch.setattr(os, "replace", boom)
+    with pytest.raises(OSError, match=str(target)):
+        atomic_write_bytes(target, b"new")
+    assert target.read_bytes() == b"old complete checkpoint"
+    assert [p.name for p in tmp_path.iterdir()] == ["checkpoint.npz"]    # no temp left
+
+
+def test_snapshots_vtk_and_load(tmp_path):
+    out = tmp_path / "snap"
+    run_case("hydrostatic", {"resolution": 10, "t_end": 0.2}, out=out, quiet=True,
+             snapshot_dt=0.1)
+    run = sphehd.load(out)
+    assert run["metrics"]["status"] == "ok"
+    times = [s["time"] for s in run["snapshots"]]
+    assert times[0] == 0.0 and times[-1] == pytest.approx(0.2)
+    assert run["snapshots"][-1]["x"].shape == (100, 2)
+    # the .pvd lists every .vtu with its time; each .vtu parses and has the fields
+    pvd = ET.parse(out / "run.pvd").getroot()
+    files = [(float(d.get("timestep")), d.get("file")) for d in pvd.iter("DataSet")]
+    assert [t for t, _ in files] == times
+    vtu = read_vtu(out / files[-1][1])
+    last = run["snapshots"][-1]
+    assert vtu["n_points"] == 100
+    assert {"v", "p", "phase", "id", "rho"} <= set(vtu)
+    np.testing.assert_array_equal(vtu["points"][:, :2], last["x"])
+    np.testing.assert_array_equal(vtu["p"], last["p"])
+    np.testing.assert_array_equal(vtu["v"][:, :2], last["v"])
+
+
+def test_ctrl_c_writes_checkpoint_and_resume_finishes(tmp_path):
+    out = tmp_path / "int"
+    proc = subprocess.Popen([sys.executable, "-m", "sphehd", "run", "couette", "--set",
+                             "resolution=24", "--out", str(out), "--quiet"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    # wait until stepping has started (params.json is written before building)
+    deadline = time.time() + 300
+    while not (out / "params.json").exists() and time.time() < deadline:
+        time.sleep(0.2)
+    time.sleep(4.0)
+    proc.send_signal(signal.SIGINT)
+    proc.communicate(timeout=300)
+    if proc.returncode == 0:
+        pytest.skip("run finished before the interrupt arrived")
+    assert proc.returncode == 130
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["status"] == "failed" and "interrupted" in m["reason"]
+    assert checkpoint_path(out).exists()
+    res = resume_run(out, quiet=True)
+    assert res["status"] == "ok" and res["sim_time"] == pytest.approx(1.0)
