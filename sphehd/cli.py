@@ -38,7 +38,10 @@ def main(argv=None):
     sub = ap.add_subparsers(dest="cmd", required=True)
     sub.add_parser("list", help="print the case names, one a line")
     r = sub.add_parser("run", help="run a case and write DIR/metrics.json")
-    r.add_argument("case")
+    r.add_argument("case", nargs="?", default=None,
+                   help="case name (or given by --config)")
+    r.add_argument("--config", default=None, metavar="FILE",
+                   help="TOML case file: case = NAME and a [params] table (--set overrides)")
     r.add_argument("--set", action="append", metavar="KEY=VALUE", default=[],
                    help="set a case or numerics parameter (repeatable)")
     r.add_argument("--out", default=None, help="run folder (default runs/CASE-TIMESTAMP)")
@@ -52,6 +55,8 @@ def main(argv=None):
     r.add_argument("--snapshot-dt", type=float, default=0.0, metavar="T",
                    help="write a snapshot every T seconds of simulated time")
     r.add_argument("--no-vtk", action="store_true", help="snapshots as npz only")
+    r.add_argument("--log-every", type=int, default=10, metavar="N",
+                   help="write a run.log line every N steps (default 10)")
     rs = sub.add_parser("resume", help="continue a run from its checkpoint")
     rs.add_argument("run_dir")
     rs.add_argument("--t-end", type=float, default=None)
@@ -69,6 +74,18 @@ def main(argv=None):
             return 0
         if args.cmd == "run":
             from .runner import run_case
+            case, overrides = args.case, {}
+            if args.config:
+                from .config import read_case_file
+                cfg_case, overrides = read_case_file(args.config)
+                if case is not None and cfg_case is not None and case != cfg_case:
+                    raise ConfigError(f"--config {args.config!r} is for case {cfg_case!r}, "
+                                      f"not {case!r}")
+                case = case or cfg_case
+            if case is None:
+                raise ConfigError("no case given (name it, or use --config FILE)")
+            overrides.update(_parse_sets(args.set))
+            args.case = case
             if args.params:
                 from .cases import get_case
                 from .params import specs
@@ -76,11 +93,11 @@ def main(argv=None):
                     print(f"{name:<14} = {f.default!r:<12} {spec.unit:<8} "
                           f"{spec.describe():<20} {spec.doc}")
                 return 0
-            res = run_case(args.case, _parse_sets(args.set), out=args.out,
+            res = run_case(args.case, overrides, out=args.out,
                            overwrite=args.overwrite, quiet=args.quiet,
                            checkpoint_every=args.checkpoint_every,
                            snapshot_every=args.snapshot_every, snapshot_dt=args.snapshot_dt,
-                           vtk=not args.no_vtk)
+                           vtk=not args.no_vtk, log_every=args.log_every)
             return _code(res)
         if args.cmd == "resume":
             from .runner import resume_run

@@ -104,6 +104,13 @@ class SnapshotWriter:
         self.params_json = json.dumps(params, default=_jsonable)
         self.vtk = vtk
         self.entries = []          # (step, time, vtu relative path)
+        pvd = self.outdir / "run.pvd"
+        if vtk and pvd.exists():   # a resumed run appends to the collection
+            import xml.etree.ElementTree as ET
+            for d in ET.parse(pvd).getroot().iter("DataSet"):
+                f = d.get("file")
+                step = int(f.rsplit("_", 1)[1].split(".")[0])
+                self.entries.append((step, float(d.get("timestep")), f))
         (self.outdir / "snapshots").mkdir(parents=True, exist_ok=True)
         if vtk:
             (self.outdir / "vtk").mkdir(parents=True, exist_ok=True)
@@ -116,6 +123,7 @@ class SnapshotWriter:
                      step=np.int64(m.step_count), params=np.array(self.params_json), **arrays)
         if self.vtk:
             self._write_vtu(name, arrays, m.time)
+            self.entries = [e for e in self.entries if e[0] < m.step_count]
             self.entries.append((m.step_count, float(m.time), f"vtk/{name}.vtu"))
             self._write_pvd()
 

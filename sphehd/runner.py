@@ -10,6 +10,9 @@ from __future__ import annotations
 
 import dataclasses
 import datetime
+import json
+import logging
+import platform
 import sys
 import time
 from pathlib import Path
@@ -18,6 +21,7 @@ from . import __version__
 from .cases import get_case
 from .errors import SimulationError, SolverError
 from .numerics import NUMERICS_KEYS, Numerics
+from .config import write_case_file
 from .checkpoint import checkpoint_path, read_meta, restore, write_checkpoint
 from .output import SnapshotWriter, write_json, write_series_csv
 from .params import ConfigError, as_dict, resolve
@@ -52,7 +56,7 @@ def prepare_out(case, out, overwrite):
 
 
 def run_case(case, overrides=None, out=None, overwrite=False, quiet=False, write=True,
-             checkpoint_every=0, snapshot_every=0, snapshot_dt=0.0, vtk=True):
+             checkpoint_every=0, snapshot_every=0, snapshot_dt=0.0, vtk=True, log_every=10):
     """Run ``case`` with ``overrides``; return the metrics.json dict.
 
     Raises ConfigError for invalid input before anything is compiled or stepped.
@@ -63,7 +67,7 @@ def run_case(case, overrides=None, out=None, overwrite=False, quiet=False, write
     mod = get_case(case)
     params, numerics = split_overrides(mod, dict(overrides or {}))
     for name, val in (("checkpoint_every", checkpoint_every), ("snapshot_every", snapshot_every),
-                      ("snapshot_dt", snapshot_dt)):
+                      ("snapshot_dt", snapshot_dt), ("log_every", log_every - 1)):
         if val < 0:
             raise ConfigError(f"{name} = {val!r} must be >= 0")
     if (checkpoint_every or snapshot_every or snapshot_dt) and not write:
@@ -73,17 +77,89 @@ def run_case(case, overrides=None, out=None, overwrite=False, quiet=False, write
     sim = mod.build(params, numerics=numerics)
     meta = {"case": case, "params": as_dict(params), "numerics": as_dict(numerics),
             "checkpoint_every": checkpoint_every, "snapshot_every": snapshot_every,
-            "snapshot_dt": snapshot_dt, "vtk": vtk}
+            "snapshot_dt": snapshot_dt, "vtk": vtk, "log_every": log_every}
     if write:
         write_json(outdir / "params.json", {"case": case, **as_dict(params),
                                             **{k: v for k, v in as_dict(numerics).items()
                                                if v != getattr(Numerics(), k)}})
         write_json(outdir / "run.json", meta)
-    _attach(sim, outdir, meta)
+        write_case_file(outdir / "case.toml", case,
+                        {**as_dict(params), **{k: v for k, v in as_dict(numerics).items()
+                                               if v != getattr(Numerics(), k)}})
+    _attach(sim, outdir, meta, quiet=quiet, mod=mod, params=params)
     return _finish(mod, case, sim, params, numerics, outdir, meta, t0, quiet, write)
 
 
-def _attach(sim, outdir, meta):
+class _Progress:
+    """tqdm bar over simulated time with an ETA."""
+
+    def __init__(self, sim, label):
+        from tqdm import tqdm
+        self.bar = tqdm(total=sim.stop_time, initial=sim.model.time, unit="s(sim)",
+                        desc=label, bar_format="{desc}: {percentage:3.0f}%|{bar}| "
+                        "t = {n:.4g}/{total:.4g} s [{elapsed}<{remaining}]{postfix}")
+        self.sim = sim
+
+    def update(self, t):
+        info = self.sim.model.last_info
+        self.bar.n = t
+        if info is not None and info.step % 10 == 0:
+            self.bar.set_postfix_str(f"step {info.step}, dt {info.dt:.2e} ({info.limiter})",
+                                     refresh=False)
+        self.bar.refresh()
+
+    def close(self):
+        self.bar.close()
+
+
+def _logger(outdir):
+    log = logging.getLogger(f"sphehd.run.{outdir.resolve()}")
+    log.setLevel(logging.INFO)
+    log.propagate = False
+    for h in list(log.handlers):
+        log.removeHandler(h)
+    h = logging.FileHandler(outdir / "run.log", mode="a")
+    h.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(message)s"))
+    log.addHandler(h)
+    return log
+
+
+def _log_header(log, sim, meta, mod, params):
+    import numba
+    log.info("command: %s", " ".join(sys.argv))
+    log.info("sphehd %s, Python %s, %s, numba %s with %d threads", __version__,
+             platform.python_version(), platform.platform(), numba.__version__,
+             numba.get_num_threads())
+    log.info("case %s, params %s", meta["case"], json.dumps(meta["params"]))
+    log.info("numerics %s", json.dumps(meta["numerics"]))
+    dimless = getattr(mod, "dimensionless", None)
+    if callable(dimless):
+        log.info("dimensionless numbers: %s", ", ".join(f"{k} = {v:.4g}"
+                                                        for k, v in dimless(params).items()))
+    m = sim.model
+    log.info("%d particles, dx = %.6g, h = %.6g, t_end = %.6g s", m.particles.n, m.dx, m.h,
+             sim.stop_time)
+
+
+def _attach(sim, outdir, meta, quiet=True, mod=None, params=None):
+    if outdir is not None:
+        log = _logger(outdir)
+        if mod is not None:
+            _log_header(log, sim, meta, mod, params)
+        every = int(meta.get("log_every", 10))
+
+        def log_step(s):
+            info = s.model.last_info
+            if info is None:
+                return
+            solves = "; ".join(f"{si.name} {si.iterations} it res {si.residual:.2e}"
+                               + (" (AMG rebuilt)" if si.rebuilt else "")
+                               for si in info.solves)
+            log.info("step %d t %.6g dt %.4g (%s) %s max|v| %.4g", info.step, info.t,
+                     info.dt, info.limiter, solves, info.max_speed)
+        sim.add_callback(log_step, every_steps=every, name="log")
+        sim.log = log
+    sim.want_progress = not quiet and sys.stderr.isatty()
     if meta["snapshot_every"] or meta["snapshot_dt"]:
         w = SnapshotWriter(outdir, {"case": meta["case"], **meta["params"]}, vtk=meta["vtk"])
         sim.add_callback(w, every_steps=meta["snapshot_every"], every_time=meta["snapshot_dt"],
@@ -112,8 +188,10 @@ def resume_run(run_dir, t_end=None, quiet=False):
     meta["params"] = as_dict(params)
     t0 = time.perf_counter()
     sim = mod.build(params, numerics=numerics)
-    _attach(sim, run_dir, meta)
+    _attach(sim, run_dir, meta, quiet=quiet)
     restore(sim, cp)
+    sim.log.info("resumed from %s at step %d, t = %.6g s", cp, sim.model.step_count,
+                 sim.model.time)
     if t_end is not None:
         sim.stop_time = float(t_end)
     return _finish(mod, case, sim, params, numerics, run_dir, meta, t0, quiet, True)
@@ -122,6 +200,8 @@ def resume_run(run_dir, t_end=None, quiet=False):
 def _finish(mod, case, sim, params, numerics, outdir, meta, t0, quiet, write):
     status, reason = "ok", ""
     interrupted = False
+    if getattr(sim, "want_progress", False):
+        sim.progress = _Progress(sim, case)
     try:
         sim.run()
         metrics = mod.measure(sim)
@@ -136,6 +216,12 @@ def _finish(mod, case, sim, params, numerics, outdir, meta, t0, quiet, write):
             write_checkpoint(sim, checkpoint_path(outdir), meta)
             reason += f"; checkpoint written, continue with: sphehd resume {outdir}"
     wall = time.perf_counter() - t0
+    log = getattr(sim, "log", None)
+    if log is not None:
+        log.info("finished: status %s%s; %d steps, t = %.6g s, wall %.1f s", status,
+                 f" ({reason})" if reason else "", sim.model.step_count, sim.model.time, wall)
+        timings = ", ".join(f"{k} {v:.2f}" for k, v in sim.model.timings.items())
+        log.info("stage seconds: %s", timings)
     ref = mod.reference(params)
     checks = []
     for tol in mod.TOLERANCES:

@@ -54,3 +54,23 @@ def test_run_writes_metrics_json(tmp_path):
     # an existing non-empty folder is refused without --overwrite
     r2 = cli("run", "hydrostatic", "--set", "resolution=12", "--out", str(out))
     assert r2.returncode == 2 and "--overwrite" in r2.stderr
+
+
+def test_case_file_round_trip_and_validation(tmp_path):
+    from sphehd.config import read_case_file, write_case_file
+    f = tmp_path / "c.toml"
+    write_case_file(f, "couette", {"resolution": 12, "t_end": 0.05})
+    assert read_case_file(f) == ("couette", {"resolution": 12, "t_end": 0.05})
+    out = tmp_path / "run"
+    r = cli("run", "--config", str(f), "--out", str(out), "--quiet")
+    assert r.returncode == 0, r.stderr
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["params"]["resolution"] == 12
+    # the run folder's case.toml reproduces the run
+    assert read_case_file(out / "case.toml")[1]["resolution"] == 12
+    log = (out / "run.log").read_text()
+    assert "command:" in log and "numba" in log and "step 10 t" in log and "finished" in log
+    bad = tmp_path / "bad.toml"
+    bad.write_text('case = "couette"\n[params]\nresolutoin = 3\n')
+    r = cli("run", "--config", str(bad))
+    assert r.returncode == 2 and "did you mean 'resolution'" in r.stderr
