@@ -1,5 +1,13 @@
 """sphehd: incompressible SPH for two-phase flows with surface tension, thermocapillary
 forces and leaky-dielectric electrohydrodynamics."""
+import os as _os
+
+# Numba's OpenMP threads spin between parallel regions by default; with a second
+# process on the machine (a sweep, a test runner, a notebook kernel) that made steps up to
+# 5x slower on 2 cores. Passive waiting costs nothing measurable in a single process.
+# Set before Numba starts its thread pool; a user's own setting wins.
+_os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+
 __version__ = "0.1.0"
 
 from .params import ConfigError  # noqa: E402

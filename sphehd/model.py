@@ -64,12 +64,14 @@ class Model:
     """
 
     def __init__(self, particles: Particles, box: Box, dx: float, fluids, terms=(),
-                 bcs: FieldBCs | None = None, numerics: Numerics | None = None):
+                 bcs: FieldBCs | None = None, numerics: Numerics | None = None,
+                 geometry=None):
         self.particles = particles
         self.box = box
         self.dx = float(dx)
         self.fluids = list(fluids)
         self.terms = list(terms)
+        self.geometry = geometry          # interface geometry stage (two-phase models)
         self.bcs = bcs or FieldBCs()
         self.numerics = numerics or Numerics()
         self.kind = KERNEL_CODES[self.numerics.kernel]

@@ -22,7 +22,7 @@ from .neighbors import NeighborList, build_neighbors
 from .physics import pressure, shifting
 
 
-@dataclass
+@dataclass(eq=False)
 class StepContext:
     """Arrays shared by the stages of one step (extended = fluid followed by ghosts)."""
     ghosts: Ghosts
@@ -58,9 +58,13 @@ def prepare(model) -> StepContext:
         Linv = ops.correction_matrices(nl.ptr, nl.col, nl.dx, nl.r, nl.dwdr, vol_all, n)
         vsign, voff = ghosts.vector_map(p.x, model.bcs.velocity)
         v_all = ghosts.extend(p.v, vsign, voff)
-    return StepContext(ghosts=ghosts, x_all=x_all, src_all=src_all, nl=nl, vol_all=vol_all,
-                       rho_all=rho_all, mu_all=mu_all, Linv=Linv, vsign=vsign, voff=voff,
-                       v_all=v_all)
+    ctx = StepContext(ghosts=ghosts, x_all=x_all, src_all=src_all, nl=nl, vol_all=vol_all,
+                      rho_all=rho_all, mu_all=mu_all, Linv=Linv, vsign=vsign, voff=voff,
+                      v_all=v_all)
+    if model.geometry is not None:
+        with model.timer("interface"):
+            model.geometry(model, ctx)
+    return ctx
 
 
 def projection_step(model, dt: float, limiter: str) -> StepInfo:
@@ -94,6 +98,8 @@ def projection_step(model, dt: float, limiter: str) -> StepInfo:
         x_new = p.x + 0.5 * dt * (p.v + v_new)
         vmax = float(np.sqrt((v_new**2).sum(axis=1).max(initial=0.0)))
         dr = shifting.xu_shift(model, ctx, vmax, dt)
+        if dr is not None and model.geometry is not None:
+            dr = shifting.tangential_near_interface(ctx, dr)
         if dr is not None:
             v_all = ctx.ghosts.extend(v_new, ctx.vsign, ctx.voff)
             p_all = ctx.ghosts.extend(pres, *pmap_parts)

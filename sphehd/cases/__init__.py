@@ -6,7 +6,8 @@ from __future__ import annotations
 
 import importlib
 
-CASES = ("poiseuille", "couette", "taylor_green", "lid_cavity", "hydrostatic")
+CASES = ("poiseuille", "couette", "taylor_green", "lid_cavity", "hydrostatic", "laplace",
+         "hysing")
 
 
 def get_case(name):

@@ -81,3 +81,29 @@ def lattice_particles(lo, hi, dx, phase=0, jitter=0.0, seed=0):
 def kinetic_energy(model):
     p = model.particles
     return 0.5 * float(np.sum(p.m * (p.v**2).sum(axis=1)))
+
+
+def ring_lattice(lo, hi, dx, center, r_rings):
+    """Particles on concentric rings (spacing dx, radii (k + 1/2) dx up to ``r_rings``)
+    around ``center`` and on the lattice of spacing dx elsewhere in [lo, hi].
+
+    A drop of radius R (R/dx an integer) then has a smooth interface between two rings
+    instead of a lattice staircase, whose normals vary by tens of degrees over a kernel
+    width and make the curvature noisy in proportion to R/dx.
+    """
+    from ..state import lattice
+    center = np.asarray(center, float)
+    pts = []
+    k = 0
+    while (k + 0.5) * dx <= r_rings:
+        rad = (k + 0.5) * dx
+        m = max(int(round(2 * np.pi * rad / dx)), 1)
+        th = (np.arange(m) + 0.5 * (k % 2)) * 2 * np.pi / m
+        pts.append(center + rad * np.stack([np.cos(th), np.sin(th)], axis=1))
+        k += 1
+    r_out = k * dx
+    lat = lattice(lo, hi, dx)
+    keep = np.linalg.norm(lat - center, axis=1) >= r_out + 0.5 * dx
+    x = np.concatenate(pts + [lat[keep]])
+    inside = np.all((x > np.asarray(lo)) & (x < np.asarray(hi)), axis=1)
+    return x[inside]

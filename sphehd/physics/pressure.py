@@ -74,7 +74,12 @@ def assemble_ppe(model, ctx, v_star, dt):
     data, indices, indptr, extra = ops.assemble_laplacian(
         nl.ptr, nl.col, nl.r, nl.dwdr, ctx.vol_all, a_all, ctx.src_all, sign_all, off_all, n)
     A = csr_from_arrays(data, indices, indptr, n)
-    b = -(ctx.vol_all[:n] * div / dt) - extra
+    src = div / dt
+    relax = model.numerics.density_relax
+    if relax > 0:
+        rho0 = model.prop("rho")
+        src = src + relax * (rho0 - model.particles.rho) / (rho0 * dt * dt)
+    b = -(ctx.vol_all[:n] * src) - extra
     return A, b, (psign, poff), div
 
 

@@ -3,8 +3,9 @@
 dr_i = alpha sum_j (r_ij / r_ij^3) r0^2 v_max dt, alpha = 0.05, r0 the initial spacing
 dx, summed over fluid neighbours and ghosts (so walls repel). Shifting moves particles,
 not the fluid: the fields they carry are corrected to the new positions by
-psi += dr . grad psi (Xu et al. 2009). The interface-aware (tangential) form for two
-phases is added by the two-phase terms.
+psi += dr . grad psi (Xu et al. 2009). The interface-aware form (two phases): particles
+with a reliable interface normal keep only the tangential part (I - n n) dr, so that
+shifting does not carry particles across the interface (SPEC 6).
 """
 from __future__ import annotations
 
@@ -32,3 +33,13 @@ def correct_fields(model, ctx, dr, fields_all):
                          ctx.Linv, True)
         out.append(f_all[: nl.n] + np.einsum("ij,ij->i", dr, g))
     return out
+
+
+def tangential_near_interface(ctx, dr):
+    """(I - n n) dr where the interface normal is reliable."""
+    rel = ctx.reliable
+    nh = ctx.nhat[rel]
+    d = dr[rel]
+    dr = dr.copy()
+    dr[rel] = d - np.einsum("ij,ij->i", d, nh)[:, None] * nh
+    return dr

@@ -1,0 +1,122 @@
+"""Young-Laplace: a static circular drop (SPEC V1).
+
+Setup: drop of radius R = 0.01 m at the centre of a square box of side L = 4R,
+rho = 1000 and mu = 0.1 in both phases, gamma = 0.01 N/m (dp = gamma/R = 1 Pa), no-slip
+walls, pressure all-Neumann with the mean removed (``pressure_bc = "mean_zero"``) or the
+thesis's Dirichlet top (``"dirichlet_top"``). Reference length: the box side L
+(``resolution`` particles across it; ``dx`` > 0 sets the spacing instead, for the sweep of
+V1's second part). Runs for one viscous time rho R^2/mu (1 s) by default.
+Dimensionless: Laplace number La = gamma rho R / mu^2 = 10, Oh = La^-1/2.
+Metrics (SPEC 7): ``dp`` (mean jump, averaged over the last 10 % of the run), ``dp_l2``,
+``dp_linf``, ``max_speed``, ``ca_spurious``, ``area_drift``.
+
+Tolerances:
+
+{TOLERANCES}
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import diagnostics as dg
+from ..boundaries import Box, ScalarBC
+from ..materials import Fluid
+from ..model import FieldBCs, Model
+from ..params import ConfigError, param
+from ..physics import Viscosity
+from ..physics.interface import InterfaceGeometry
+from ..physics.surface_tension import SurfaceTension
+from ..simulation import Simulation
+from ..state import Particles, lattice
+from ._common import Tolerance, ring_lattice, tolerance_table_doc
+
+NAME = "laplace"
+REFERENCE_LENGTH = "box side L"
+TIME_DEPENDENT = True
+
+
+@dataclass(frozen=True)
+class Params:
+    R: float = param(0.01, unit="m", low=0.0, low_open=True, doc="drop radius")
+    gamma: float = param(0.01, unit="N/m", low=0.0, doc="surface tension")
+    rho_d: float = param(1000.0, unit="kg/m^3", low=0.0, low_open=True, doc="drop density")
+    rho_b: float = param(1000.0, unit="kg/m^3", low=0.0, low_open=True, doc="bulk density")
+    mu_d: float = param(0.1, unit="Pa s", low=0.0, low_open=True, doc="drop viscosity")
+    mu_b: float = param(0.1, unit="Pa s", low=0.0, low_open=True, doc="bulk viscosity")
+    L_over_R: float = param(4.0, low=2.5, high=100.0, doc="box side over R")
+    resolution: int = param(100, low=10, high=4000, doc="particles across L")
+    dx: float = param(0.0, unit="m", low=0.0, doc="spacing (overrides resolution if > 0)")
+    t_end: float = param(1.0, unit="s", low=0.0, low_open=True, doc="end time")
+    pressure_bc: str = param("mean_zero", choices=("mean_zero", "dirichlet_top"),
+                             doc="pressure condition")
+    layout: str = param("rings", choices=("rings", "lattice"),
+                        doc="initial particles: rings around the drop, or a plain lattice")
+
+    def validate(self):
+        dx = self.dx or self.L_over_R * self.R / self.resolution
+        if self.R / dx < 4:
+            raise ConfigError(f"parameter 'resolution'/'dx': the drop radius must span at "
+                              f"least 4 particles (R/dx = {self.R / dx:.3g})")
+
+
+TOLERANCES = [
+    Tolerance("dp", 1.0, "relative", 0.02, "resolution=100 (gamma/R = 1 Pa)"),
+    Tolerance("dp_l2", 0.0, "max", 0.03, "resolution=100"),
+]
+__doc__ = __doc__.format(TOLERANCES=tolerance_table_doc(TOLERANCES))
+
+
+def dimensionless(p: Params) -> dict:
+    la = p.gamma * p.rho_b * p.R / p.mu_b**2
+    return {"La": la, "Oh": la**-0.5, "rho_ratio": p.rho_d / p.rho_b, "M": p.mu_d / p.mu_b}
+
+
+def build(p: Params, numerics=None) -> Simulation:
+    L = p.L_over_R * p.R
+    dx = p.dx or L / p.resolution
+    n_side = max(int(round(L / dx)), 1)
+    L = n_side * dx
+    c = np.array([L / 2, L / 2])
+    if p.layout == "rings":
+        x = ring_lattice((0.0, 0.0), (L, L), dx, c, p.R + 4 * dx)
+    else:
+        x = lattice((0.0, 0.0), (L, L), dx)
+    parts = Particles(x=x, v=np.zeros_like(x), m=np.ones(len(x)),
+                      phase=(np.linalg.norm(x - c, axis=1) < p.R).astype(np.int32),
+                      id=np.arange(len(x)))
+    box = Box((0.0, 0.0), (L, L))
+    pres = {"y+": ScalarBC("dirichlet", 0.0)} if p.pressure_bc == "dirichlet_top" else {}
+    fluids = [Fluid(rho=p.rho_b, mu=p.mu_b), Fluid(rho=p.rho_d, mu=p.mu_d)]
+    model = Model(parts, box, dx, fluids, [Viscosity(), SurfaceTension(p.gamma)],
+                  bcs=FieldBCs(pressure=pres), numerics=numerics,
+                  geometry=InterfaceGeometry())
+    sim = Simulation(model, p.t_end)
+    sim.params = p
+    sim.center = c
+    sim.area0 = dg.area(model)
+
+    def rec(s):
+        dp, l2, linf = dg.laplace_jump(s.model, c, p.R, p.gamma)
+        s.record(t=s.model.time, dp=dp, dp_l2=l2, dp_linf=linf,
+                 max_speed=dg.max_speed(s.model),
+                 area_drift=dg.area(s.model) / s.area0 - 1.0)
+    sim.add_callback(rec, every_time=p.t_end / 200, name="series")
+    return sim
+
+
+def reference(p: Params) -> dict:
+    return {"dp": p.gamma / p.R, "dp_l2": 0.0}
+
+
+def measure(sim) -> dict:
+    p = sim.params
+    s = sim.series_arrays()
+    last = s["t"] >= 0.9 * s["t"][-1]
+    out = {k: float(np.mean(s[k][last])) for k in ("dp", "dp_l2", "dp_linf")}
+    out.update(dg.spurious_currents(sim.model, p.mu_b, p.gamma))
+    out["max_speed_run"] = float(np.max(s["max_speed"][1:])) if len(s["t"]) > 1 else 0.0
+    out["area_drift"] = float(s["area_drift"][-1])
+    out["dp_rel_error"] = out["dp"] / (p.gamma / p.R) - 1.0
+    return out

@@ -1,0 +1,162 @@
+"""Diagnostics used by cases, tests and notebooks (SPEC 7). Arrays in, numbers out.
+
+Definitions:
+
+* Laplace jump: mean p over drop particles with r < R - 2h minus mean p over bulk
+  particles with r > R + 2h. Norms against the piecewise exact pressure (p_b + gamma/R
+  inside, p_b outside, p_b the measured bulk mean) over the particles with |r - R| >= 2h:
+  ``dp_l2`` = sqrt(mean((p - p_exact)^2)) / (gamma/R), ``dp_linf`` = max |p - p_exact| /
+  (gamma/R) (the thesis's norms over all particles are dominated by the interface band).
+* Spurious currents: max |v| and the capillary number max|v| mu_b / gamma.
+* Drop area sum_i V_i over phase-1 particles, centroid and mean velocity volume-weighted.
+* Circularity (Hysing et al. 2009): perimeter of the circle of equal area over the
+  perimeter of the C = 0.5 contour, the contour taken (with contourpy) on a grid of
+  spacing dx/2 from the Shepard-interpolated colour; the area is the area the contour
+  encloses.
+* Deformation D = (A - B)/(A + B) from the extents of the C = 0.5 contour along (A) and
+  across (B) an axis, and from second moments of the drop particles (equivalent ellipse).
+"""
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from .kernels import KERNEL_CODES, w as kernel_w_np
+
+
+def drop_mask(model):
+    return model.particles.phase == 1
+
+
+def area(model):
+    return float(np.sum(model.particles.vol[drop_mask(model)]))
+
+
+def centroid(model):
+    m = drop_mask(model)
+    v = model.particles.vol[m]
+    return (model.particles.x[m] * v[:, None]).sum(axis=0) / v.sum()
+
+
+def mean_velocity(model):
+    m = drop_mask(model)
+    v = model.particles.vol[m]
+    return (model.particles.v[m] * v[:, None]).sum(axis=0) / v.sum()
+
+
+def max_speed(model):
+    return float(np.sqrt((model.particles.v**2).sum(axis=1)).max(initial=0.0))
+
+
+def spurious_currents(model, mu_b, gamma):
+    vmax = max_speed(model)
+    return {"max_speed": vmax, "ca_spurious": vmax * mu_b / gamma if gamma > 0 else np.inf}
+
+
+def laplace_jump(model, center, R, gamma):
+    """(dp, dp_l2, dp_linf) as defined in the module docstring."""
+    p = model.particles
+    r = np.linalg.norm(p.x - np.asarray(center), axis=1)
+    h = model.h
+    inside = (r < R - 2 * h) & (p.phase == 1)
+    outside = (r > R + 2 * h) & (p.phase == 0)
+    pb = float(np.mean(p.p[outside]))
+    dp = float(np.mean(p.p[inside])) - pb
+    ref = gamma / R
+    sel = np.abs(r - R) >= 2 * h
+    exact = np.where(r < R, pb + ref, pb)
+    err = p.p[sel] - exact[sel]
+    return dp, float(np.sqrt(np.mean(err**2)) / ref), float(np.abs(err).max() / ref)
+
+
+def colour_grid(model, spacing=None, pad=0.0):
+    """Shepard-interpolated colour on a grid of ``spacing`` (default dx/2) over the box."""
+    p = model.particles
+    spacing = spacing or model.dx / 2
+    lo = np.asarray(model.box.lo, float) - pad
+    hi = np.asarray(model.box.hi, float) + pad
+    xs = np.arange(lo[0] + spacing / 2, hi[0], spacing)
+    ys = np.arange(lo[1] + spacing / 2, hi[1], spacing)
+    X, Y = np.meshgrid(xs, ys)
+    pts = np.stack([X.ravel(), Y.ravel()], axis=1)
+    tree_p = cKDTree(p.x)
+    tree_g = cKDTree(pts)
+    D = tree_g.sparse_distance_matrix(tree_p, model.rc, output_type="coo_matrix")
+    kernel = [k for k, v in KERNEL_CODES.items() if v == model.kind][0]
+    wv = kernel_w_np(D.data, model.h, 2, kernel) if D.nnz else np.zeros(0)
+    c = (p.phase == 1).astype(float)
+    num = np.bincount(D.row, wv * c[D.col], minlength=pts.shape[0])
+    den = np.bincount(D.row, wv, minlength=pts.shape[0])
+    C = np.where(den > 0, num / np.maximum(den, 1e-300), 0.0)
+    return xs, ys, C.reshape(X.shape)
+
+
+def contour(model, level=0.5, spacing=None):
+    """Closed lines of the C = level contour, a list of (m, 2) arrays."""
+    import contourpy
+    xs, ys, C = colour_grid(model, spacing)
+    gen = contourpy.contour_generator(xs, ys, C, line_type="Separate")
+    return gen.lines(level)
+
+
+def _perimeter_area(line):
+    d = np.diff(np.vstack([line, line[:1]]), axis=0)
+    per = float(np.sum(np.sqrt((d**2).sum(axis=1))))
+    x, y = line[:, 0], line[:, 1]
+    a = 0.5 * abs(float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))))
+    return per, a
+
+
+def circularity(model, spacing=None):
+    lines = contour(model, 0.5, spacing)
+    if not lines:
+        return np.nan
+    per, a = 0.0, 0.0
+    for ln in lines:
+        pp, aa = _perimeter_area(ln)
+        per += pp
+        a += aa
+    return float(2 * np.pi * np.sqrt(a / np.pi) / per)
+
+
+def deformation_extent(model, axis=1, spacing=None):
+    """D = (A - B)/(A + B), A the extent of the C = 0.5 contour along ``axis``."""
+    lines = contour(model, 0.5, spacing)
+    if not lines:
+        return np.nan
+    pts = np.vstack(lines)
+    ext = pts.max(axis=0) - pts.min(axis=0)
+    A, B = ext[axis], ext[1 - axis]
+    return float((A - B) / (A + B))
+
+
+def deformation_moments(model, axis=1):
+    """Signed D from the second moments of the drop particles (equivalent ellipse):
+    positive when the long axis lies along ``axis``; also returns the tilt angle [rad]."""
+    m = drop_mask(model)
+    v = model.particles.vol[m]
+    x = model.particles.x[m] - centroid(model)
+    I = (x[:, :, None] * x[:, None, :] * v[:, None, None]).sum(axis=0) / v.sum()
+    evals, evecs = np.linalg.eigh(I)
+    Lmax, Lmin = np.sqrt(evals[1]), np.sqrt(evals[0])
+    D = (Lmax - Lmin) / (Lmax + Lmin)
+    long_axis = evecs[:, 1]
+    sign = 1.0 if abs(long_axis[axis]) >= abs(long_axis[1 - axis]) else -1.0
+    return float(sign * D), float(np.arctan2(long_axis[1], long_axis[0]))
+
+
+def count_fragments(model, min_particles=5):
+    """Connected regions of drop particles (neighbour graph within 2h) with at least
+    ``min_particles`` particles."""
+    from scipy.sparse.csgraph import connected_components
+    m = drop_mask(model)
+    x = model.particles.x[m]
+    if x.shape[0] == 0:
+        return 0
+    pairs = cKDTree(x).query_pairs(1.5 * model.dx, output_type="ndarray")
+    import scipy.sparse as sp
+    G = sp.coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])),
+                      shape=(x.shape[0], x.shape[0]))
+    ncomp, labels = connected_components(G, directed=False)
+    sizes = np.bincount(labels)
+    return int(np.sum(sizes >= min_particles))

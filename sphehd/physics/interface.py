@@ -1,0 +1,89 @@
+"""Interface geometry from the colour function (SPEC 2).
+
+* colour c = 1 in the drop (phase 1), 0 in the bulk; smoothed (Shepard)
+  C_i = sum_j c_j W_ij / sum_j W_ij (self term included);
+* normal n = grad C (Bonet-Lok corrected difference gradient), pointing into the drop;
+  unit normal only where |n| > 0.01/h (reliability cut-off of Morris 2000);
+* curvature by the reproducing divergence of Adami, Hu & Adams (2010), eq. 20:
+  kappa_i = d sum_j (n^_i - n^_j) . grad_i W_ij V_j / sum_j r_ij |grad_i W_ij| V_j, over
+  neighbours with reliable normals; kappa = -div n^ = +1/R for a drop of radius R;
+* delta_s = |grad C|.
+
+Ghosts: colour is Neumann (copied), the normal is reflected (SPEC 3).
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+from .. import operators as ops
+
+
+@njit(parallel=True, cache=True)
+def shepard_colour(ptr, col, w, c_all, n, w0):
+    out = np.empty(n)
+    for i in prange(n):
+        s = w0 * c_all[i]
+        d = w0
+        for k in range(ptr[i], ptr[i + 1]):
+            s += w[k] * c_all[col[k]]
+            d += w[k]
+        out[i] = s / d
+    return out
+
+
+@njit(parallel=True, cache=True)
+def adami_curvature(ptr, col, dx, r, dwdr, nhat_all, rel_all, vol_all, n):
+    """Curvature at reliable particles (0 elsewhere) and the count of reliable neighbours."""
+    dim = dx.shape[1]
+    kappa = np.zeros(n)
+    for i in prange(n):
+        if not rel_all[i]:
+            continue
+        num = 0.0
+        den = 0.0
+        for k in range(ptr[i], ptr[i + 1]):
+            j = col[k]
+            if not rel_all[j]:
+                continue
+            f = dwdr[k] / r[k]
+            dot = 0.0
+            for a in range(dim):
+                dot += (nhat_all[i, a] - nhat_all[j, a]) * f * dx[k, a]
+            num += dot * vol_all[j]
+            den += r[k] * abs(dwdr[k]) * vol_all[j]
+        if den > 0.0:
+            kappa[i] = dim * num / den
+    return kappa
+
+
+class InterfaceGeometry:
+    """Computes ``C``, ``gradC``, ``nhat``, ``reliable`` and ``kappa`` into the step context."""
+    name = "interface"
+
+    def __call__(self, model, ctx):
+        nl = ctx.nl
+        n = nl.n
+        g = ctx.ghosts
+        c = (model.particles.phase == 1).astype(np.float64)
+        C = shepard_colour(nl.ptr, nl.col, nl.w, c[ctx.src_all], n, model.w0)
+        C_all = C[ctx.src_all]
+        gradC = ops.gradient(nl.ptr, nl.col, nl.dx, nl.r, nl.dwdr, C_all, ctx.vol_all, n,
+                             ctx.Linv, True)
+        mag = np.sqrt((gradC**2).sum(axis=1))
+        reliable = mag > 0.01 / model.h
+        nhat = np.zeros_like(gradC)
+        nhat[reliable] = gradC[reliable] / mag[reliable, None]
+        R = g.reflection_signs()
+        nhat_all = np.concatenate([nhat, R * nhat[g.src]])
+        rel_all = reliable[ctx.src_all]
+        kappa = adami_curvature(nl.ptr, nl.col, nl.dx, nl.r, nl.dwdr, nhat_all, rel_all,
+                                ctx.vol_all, n)
+        ctx.C = C
+        ctx.C_all = C_all
+        ctx.gradC = gradC
+        ctx.nhat = nhat
+        ctx.reliable = reliable
+        ctx.kappa = kappa
+        ctx.kappa_all = kappa[ctx.src_all]
+        ctx.rel_all = rel_all

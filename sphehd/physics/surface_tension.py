@@ -1,0 +1,76 @@
+"""Capillary force, continuum surface force (Brackbill, Kothe & Zemach 1992; SPEC 1-2):
+f_s = gamma kappa n delta_s = gamma kappa grad C (normal part; the tangential Marangoni
+part grad_s gamma delta_s is a separate term).
+
+Balanced force (SPEC 2; Francois et al. 2006 in the VOF setting): the force per unit mass
+is discretised with the very operator of the pressure force, G(gamma kappa C; 1/rho)
+(:func:`sphehd.operators.weighted_gradient`, Bonet-Lok corrected), with the pair
+curvature kappa_ij the mean of the reliable curvatures of i and j:
+
+    a_s,i = L_i (1/V_i) sum_j (V_i^2 + V_j^2)/(rho_i + rho_j) gamma kappa_ij (C_j - C_i) grad_i W_ij.
+
+A pressure p = p_0 + gamma kappa C then cancels it exactly, so a static drop can hold the
+Laplace jump without spurious currents driven by a mismatch of discretisations. The factor
+2/(rho_i + rho_j) is the density-weighted delta of Brackbill (1992), 2 rho_i/(rho_d + rho_b)
+divided by rho_i, across the interface; it keeps the light phase from being
+over-accelerated at density ratios near 1000.
+
+Time-step bound (SPEC 5; Brackbill 1992): dt <= C_cap sqrt(rho_mean dx^3 / (2 pi gamma)).
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+
+@njit(parallel=True, cache=True)
+def csf_balanced(ptr, col, dx, r, dwdr, C_all, kappa_all, rel_all, vol_all, rho_all, gamma,
+                 n, Linv):
+    dim = dx.shape[1]
+    out = np.zeros((n, dim))
+    for i in prange(n):
+        vi2 = vol_all[i] * vol_all[i]
+        g = np.zeros(dim)
+        for k in range(ptr[i], ptr[i + 1]):
+            j = col[k]
+            dc = C_all[j] - C_all[i]
+            if dc == 0.0:
+                continue
+            if rel_all[i] and rel_all[j]:
+                kij = 0.5 * (kappa_all[i] + kappa_all[j])
+            elif rel_all[i]:
+                kij = kappa_all[i]
+            elif rel_all[j]:
+                kij = kappa_all[j]
+            else:
+                continue
+            f = (vi2 + vol_all[j] * vol_all[j]) / (rho_all[i] + rho_all[j]) * gamma * kij \
+                * dc * dwdr[k] / r[k]
+            for a in range(dim):
+                g[a] += f * dx[k, a]
+        for a in range(dim):
+            s = 0.0
+            for b in range(dim):
+                s += Linv[i, a, b] * g[b]
+            out[i, a] = s / vol_all[i]
+    return out
+
+
+class SurfaceTension:
+    """Normal capillary force with constant surface tension ``gamma`` [N/m]."""
+    name = "surface_tension"
+
+    def __init__(self, gamma):
+        self.gamma = float(gamma)
+
+    def acceleration(self, model, ctx):
+        nl = ctx.nl
+        return csf_balanced(nl.ptr, nl.col, nl.dx, nl.r, nl.dwdr, ctx.C_all, ctx.kappa_all,
+                            ctx.rel_all, ctx.vol_all, ctx.rho_all, self.gamma, nl.n, ctx.Linv)
+
+    def max_dt(self, model):
+        if self.gamma <= 0:
+            return np.inf, "capillary"
+        rho_mean = float(np.mean([f.rho for f in model.fluids]))
+        return model.numerics.c_cap * np.sqrt(rho_mean * model.dx**3 /
+                                              (2 * np.pi * self.gamma)), "capillary"
