@@ -111,6 +111,11 @@ class Model:
                 m[sel] = fl.rho / float(np.mean(sumw[sel]))
         self.particles.m = m
         self.particles.rho = m * sumw
+        self.rho_bar0 = {}
+        for k in range(len(self.fluids)):
+            sel = self.particles.phase == k
+            if sel.any():
+                self.rho_bar0[k] = float(np.sum(m[sel]) / np.sum(self.particles.vol[sel]))
         self.ctx = ctx
 
     # -- time step ---------------------------------------------------------------------
@@ -143,7 +148,8 @@ class Model:
 
     # -- checkpoint state ----------------------------------------------------------------
     def state(self) -> dict:
-        st = {"time": self.time, "step_count": self.step_count}
+        st = {"time": self.time, "step_count": self.step_count,
+              "rho_bar0": np.array([self.rho_bar0.get(k, np.nan) for k in range(len(self.fluids))])}
         for k, v in self.ppe.state().items():
             st["ppe_" + k] = v
         return st
@@ -151,6 +157,9 @@ class Model:
     def set_state(self, st: dict):
         self.time = float(st["time"])
         self.step_count = int(st["step_count"])
+        if "rho_bar0" in st:
+            self.rho_bar0 = {k: float(v) for k, v in enumerate(np.asarray(st["rho_bar0"]))
+                             if np.isfinite(v)}
         self.ppe.set_state({k[4:]: v for k, v in st.items() if k.startswith("ppe_")})
 
 

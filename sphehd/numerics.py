@@ -31,9 +31,13 @@ class Numerics:
                                 "on the singular all-Neumann systems)")
     amg: str = param("sa", choices=("sa", "rs"), doc="AMG: smoothed aggregation or Ruge-Stuben")
     amg_max_age: int = param(20, low=1, high=100000, doc="rebuild the AMG hierarchy after N solves")
-    density_relax: float = param(0.0, low=0.0, high=1.0,
+    density_relax: float = param(0.2, low=0.0, high=1.0,
                                  doc="weight of the density-invariant PPE source "
                                      "(rho0 - rho)/(rho0 dt^2) added to div v*/dt")
+    curvature: str = param("corrected", choices=("adami", "corrected"),
+                           doc="curvature form (physics/interface.py)")
+    viscous_form: str = param("full", choices=("hu_adams", "full", "full_weighted"),
+                              doc="viscous term: div(mu grad v) or div(mu (grad v + grad v^T))")
     grad_correction: bool = param(True, doc="Bonet-Lok correction of the pressure gradient "
                                             "and of the PPE source divergence")
 

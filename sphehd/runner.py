@@ -40,7 +40,9 @@ def split_overrides(case_mod, overrides: dict):
         else:
             from .params import unknown_key
             raise unknown_key(k, sorted(case_keys) + list(NUMERICS_KEYS))
-    return resolve(case_mod.Params, cp), resolve(Numerics, nm)
+    params = resolve(case_mod.Params, cp)
+    declared = getattr(case_mod, "numerics_overrides", lambda p: {})(params)
+    return params, resolve(Numerics, {**declared, **nm})
 
 
 def prepare_out(case, out, overwrite):
@@ -238,6 +240,7 @@ def _finish(mod, case, sim, params, numerics, outdir, meta, t0, quiet, write):
         "steady": steady, "n_particles": model.particles.n, "steps": model.step_count,
         "sim_time": model.time, "wall_s": wall, "reference_length": mod.REFERENCE_LENGTH,
         "dx": model.dx, "out": str(outdir) if outdir else None,
+        "numerics_overrides": getattr(mod, "numerics_overrides", lambda p: {})(params),
         "command": " ".join(sys.argv), "interrupted": interrupted,
     }
     if write:

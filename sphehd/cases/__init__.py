@@ -7,7 +7,7 @@ from __future__ import annotations
 import importlib
 
 CASES = ("poiseuille", "couette", "taylor_green", "lid_cavity", "hydrostatic", "laplace",
-         "hysing")
+         "hysing", "bubble_breakup")
 
 
 def get_case(name):

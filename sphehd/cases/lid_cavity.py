@@ -4,7 +4,9 @@ Setup: unit square, lid (top wall) moving at U = 1 m/s, other walls at rest, all
 nu = 0.01 m^2/s (Re = U L / nu = 100), rho = 1000; pressure all-Neumann with the mean
 removed (``pressure_bc = "mean_zero"``, SPEC 11). Reference length: the box side L.
 Runs to ``t_end`` = 20 s or until steady: the steady-state test (checked every 0.5 s) asks
-that the kinetic energy changed by less than ``steady_tol`` (relative) over the last 2 s.
+that the mean kinetic energy over the last 2 s differs from that over the 2 s before by
+less than ``steady_tol`` (relative; means, because particle noise makes KE fluctuate by
+about 1 %).
 Metric ``max_dev_ghia``: max |u(0.5, y)/U - u_Ghia(y)| over the 15 interior points of
 Ghia's Table I (the walls excluded), u interpolated on the centre line by Shepard sums.
 
@@ -46,7 +48,7 @@ class Params:
     rho: float = param(1000.0, unit="kg/m^3", low=0.0, low_open=True, doc="density")
     resolution: int = param(100, low=8, high=4000, doc="particles across L")
     t_end: float = param(20.0, unit="s", low=0.0, low_open=True, doc="end time")
-    steady_tol: float = param(1e-3, low=0.0, doc="relative KE change over 2 s for steady")
+    steady_tol: float = param(2e-3, low=0.0, doc="relative change of the 2-s mean KE")
     pressure_bc: str = param("mean_zero", choices=("mean_zero",), doc="pressure condition")
 
 
@@ -70,10 +72,11 @@ def build(p: Params, numerics=None) -> Simulation:
             return False
         t = np.asarray(s["t"])
         ke = np.asarray(s["kinetic_energy"])
-        old = t <= t[-1] - 2.0
-        if not old.any():
+        if t[-1] < 4.0:
             return False
-        sim.steady = bool(abs(ke[-1] - ke[old][-1]) <= p.steady_tol * ke[-1])
+        last = ke[t > t[-1] - 2.0].mean()
+        before = ke[(t > t[-1] - 4.0) & (t <= t[-1] - 2.0)].mean()
+        sim.steady = bool(abs(last - before) <= p.steady_tol * last)
         return sim.steady
 
     sim = Simulation(model, p.t_end, stop_when=steady)

@@ -7,6 +7,9 @@
 * curvature by the reproducing divergence of Adami, Hu & Adams (2010), eq. 20:
   kappa_i = d sum_j (n^_i - n^_j) . grad_i W_ij V_j / sum_j r_ij |grad_i W_ij| V_j, over
   neighbours with reliable normals; kappa = -div n^ = +1/R for a drop of radius R;
+  or (``numerics.curvature = "corrected"``) -tr(B^-1 grad n^) with the Bonet-Lok matrix of
+  the reliable neighbours, which stays exact where the band of reliable normals cuts the
+  kernel support;
 * delta_s = |grad C|.
 
 Ghosts: colour is Neumann (copied), the normal is reflected (SPEC 3).
@@ -57,6 +60,38 @@ def adami_curvature(ptr, col, dx, r, dwdr, nhat_all, rel_all, vol_all, n):
     return kappa
 
 
+@njit(parallel=True, cache=True)
+def corrected_curvature(ptr, col, dx, r, dwdr, nhat_all, rel_all, vol_all, n):
+    """kappa_i = -tr(B_i^-1 G_i) over reliable neighbours, with
+    G_ab = sum_j V_j dW_a (n^_j - n^_i)_b and B the Bonet-Lok matrix of the same truncated
+    neighbourhood: exact for a linear normal field even where the band of reliable
+    normals cuts the kernel support (the band edges, where the Adami form is biased)."""
+    dim = dx.shape[1]
+    kappa = np.zeros(n)
+    for i in prange(n):
+        if not rel_all[i]:
+            continue
+        G = np.zeros((dim, dim))
+        B = np.zeros((dim, dim))
+        for k in range(ptr[i], ptr[i + 1]):
+            j = col[k]
+            if not rel_all[j]:
+                continue
+            f = vol_all[j] * dwdr[k] / r[k]
+            for a in range(dim):
+                for b in range(dim):
+                    G[a, b] += f * dx[k, a] * (nhat_all[j, b] - nhat_all[i, b])
+                    B[a, b] -= f * dx[k, a] * dx[k, b]
+        Binv = np.zeros((dim, dim))
+        ops._inv_small(B, Binv)
+        s = 0.0
+        for a in range(dim):
+            for b in range(dim):
+                s += Binv[a, b] * G[b, a]
+        kappa[i] = -s
+    return kappa
+
+
 class InterfaceGeometry:
     """Computes ``C``, ``gradC``, ``nhat``, ``reliable`` and ``kappa`` into the step context."""
     name = "interface"
@@ -77,8 +112,8 @@ class InterfaceGeometry:
         R = g.reflection_signs()
         nhat_all = np.concatenate([nhat, R * nhat[g.src]])
         rel_all = reliable[ctx.src_all]
-        kappa = adami_curvature(nl.ptr, nl.col, nl.dx, nl.r, nl.dwdr, nhat_all, rel_all,
-                                ctx.vol_all, n)
+        form = adami_curvature if model.numerics.curvature == "adami" else corrected_curvature
+        kappa = form(nl.ptr, nl.col, nl.dx, nl.r, nl.dwdr, nhat_all, rel_all, ctx.vol_all, n)
         ctx.C = C
         ctx.C_all = C_all
         ctx.gradC = gradC

@@ -33,6 +33,28 @@ def has_dirichlet(model):
                if model.box.sides.get(s) == "wall")
 
 
+def phase_density_error(model):
+    """Per particle, (rho0_k - rho_k)/rho0_k of its phase k, with rho_k = M_k / sum V_i the
+    phase's mean density and rho0_k its value at t = 0.
+
+    Added to the PPE source (weight ``numerics.density_relax``) this is a density-invariant
+    correction (Shao & Lo 2003; Hu & Adams 2007) restricted to the mean of each phase:
+    it restores each phase's area (a drop that lost 1 % of its area is re-inflated), while
+    the local density fluctuations of disordered particles, which a per-particle term turns
+    into pressure noise (it raised the Taylor-Green decay error from 1.5 % to 12 % at
+    weight 0.05), are left to shifting. In a closed or periodic box only its part with zero
+    volume-weighted mean is kept (a single phase there gets no correction at all).
+    """
+    p = model.particles
+    out = np.zeros(p.n)
+    for k, rho0 in model.rho_bar0.items():
+        sel = p.phase == k
+        if sel.any():
+            rho_k = float(np.sum(p.m[sel]) / np.sum(p.vol[sel]))
+            out[sel] = (rho0 - rho_k) / rho0
+    return out
+
+
 def pressure_ghost_map(model, ctx, v_star, dt):
     """(sign, offset) of the pressure on each ghost for this step."""
     g = ctx.ghosts
@@ -77,8 +99,15 @@ def assemble_ppe(model, ctx, v_star, dt):
     src = div / dt
     relax = model.numerics.density_relax
     if relax > 0:
-        rho0 = model.prop("rho")
-        src = src + relax * (rho0 - model.particles.rho) / (rho0 * dt * dt)
+        dens = relax * phase_density_error(model) / (dt * dt)
+        if not has_dirichlet(model):
+            # closed or periodic box: only the part compatible with a fixed total volume
+            # (zero volume-weighted mean) can be enforced; a uniform part is dropped here,
+            # before the V-scaling, so it does not leak into the right-hand side as a
+            # particle-volume pattern.
+            vol = model.particles.vol
+            dens = dens - np.dot(vol, dens) / vol.sum()
+        src = src + dens
     b = -(ctx.vol_all[:n] * src) - extra
     return A, b, (psign, poff), div
 

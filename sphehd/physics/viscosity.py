@@ -12,6 +12,16 @@ The operator is renormalised by its discrete second moment (see
 :func:`sphehd.operators.laplacian`): without it the kernel-sum error at h = 1.5 dx makes the
 Poiseuille centre-line speed 0.8 % too high at every resolution.
 
+``numerics.viscous_form = "full"`` adds the missing part of div(mu (grad v + grad v^T)):
+div(mu grad v^T)_a = sum_b (d_a v_b)(d_b mu) + mu d_a (div v), of which the first term is
+kept (div v = 0), with grad v and grad mu Bonet-Lok corrected difference gradients and
+the force divided by rho_i. ``"full_weighted"`` instead divides grad mu by the pair
+density (rho_i + rho_j)/2, the weighting of the pressure force: stable at density ratio
+1000 where ``"full"`` is not at the viscous time step (Hysing TC2), but it under-weights
+the term on the light side (TC1 rise velocity at t = 0.5: +9.5 % against +0.3 % for
+``"full"`` and +15 % for ``"hu_adams"``, resolution 32). It is non-zero
+only where mu varies (SPEC 2 asks to measure both on Hysing TC1).
+
 Time-step bound (SPEC 5): dt <= 0.125 h^2 min(rho/mu) (Morris, Fox & Zhu 1997).
 """
 from __future__ import annotations
@@ -28,7 +38,30 @@ class Viscosity:
         nl = ctx.nl
         lap = ops.laplacian(nl.ptr, nl.col, nl.r, nl.dwdr, ctx.v_all, ctx.vol_all,
                             ctx.mu_all, nl.n, model.dim, True)
-        return lap / ctx.rho_all[: nl.n, None]
+        acc = lap / ctx.rho_all[: nl.n, None]
+        form = model.numerics.viscous_form
+        if form in ("full", "full_weighted") and len(model.fluids) > 1:
+            if form == "full":
+                gmu = ops.gradient(nl.ptr, nl.col, nl.dx, nl.r, nl.dwdr, ctx.mu_all,
+                                   ctx.vol_all, nl.n, ctx.Linv, True) / ctx.rho_all[:nl.n, None]
+            else:
+                # grad(mu)/rho in the density-weighted pair form of the pressure force
+                # (pair weight 2/(rho_i + rho_j)): with 1/rho_i the term on light particles
+                # next to a heavy viscous phase is ~mu_b/(rho_d h^2) stiff, and Hysing TC2
+                # (density ratio 1000) blew up within 0.14 s at the viscous time step.
+                gmu = ops.weighted_gradient(nl.ptr, nl.col, nl.dx, nl.r, nl.dwdr,
+                                            ctx.mu_all, ctx.vol_all, 1.0 / ctx.rho_all, nl.n,
+                                            ctx.Linv, True)
+            active = np.nonzero(np.abs(gmu).sum(axis=1) > 0)[0]
+            if active.size:
+                extra = np.zeros_like(acc)
+                for b in range(model.dim):
+                    gvb = ops.gradient(nl.ptr, nl.col, nl.dx, nl.r, nl.dwdr,
+                                       np.ascontiguousarray(ctx.v_all[:, b]), ctx.vol_all,
+                                       nl.n, ctx.Linv, True)
+                    extra += gvb * gmu[:, b:b + 1]          # (d_a v_b)(d_b mu)/rho
+                acc += extra
+        return acc
 
     def max_dt(self, model):
         mu = model.prop("mu")
@@ -36,4 +69,11 @@ class Viscosity:
         pos = mu > 0
         if not pos.any():
             return np.inf, "viscous"
-        return model.numerics.c_visc * model.h**2 * float(np.min(rho[pos] / mu[pos])), "viscous"
+        ratio = float(np.min(rho[pos] / mu[pos]))
+        if model.numerics.viscous_form == "full" and len(model.fluids) > 1:
+            # the grad(mu).grad(v)^T term divided by the light phase's density acts with the
+            # heavier phase's viscosity: bound with min(rho)/max(mu) (Hysing TC1 at
+            # resolution 80 blew up at t = 0.91 without it)
+            ratio = min(ratio, min(f.rho for f in model.fluids) /
+                        max(f.mu for f in model.fluids))
+        return model.numerics.c_visc * model.h**2 * ratio, "viscous"

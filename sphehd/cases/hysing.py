@@ -1,0 +1,131 @@
+"""Rising bubble, Hysing et al. (2009) test cases 1 and 2 (SPEC V2).
+
+Setup: box [0, 1] x [0, 2], bubble of radius 0.25 at (0.5, 0.5), g = 0.98 downwards,
+no-slip top and bottom, free-slip sides, pressure all-Neumann with the mean removed;
+t in [0, 3]. Test case 1: rho_b = 1000, rho_d = 100, mu_b = 10, mu_d = 1, gamma = 24.5
+(Re = 35, Eo = 10). Test case 2: rho_d = 1, mu_d = 0.1, gamma = 1.96 (Re = 35, Eo = 125).
+Reference length: the box width (``resolution`` 80 means h_grid = 1/80).
+References (TP2D / FreeLIFE / MooNMD, test case 1): circularity minimum 0.9013 at
+t = 1.90, rise velocity maximum 0.2417 at t = 0.92, centroid y(3) = 1.0813.
+The circularity is recorded every 0.01 and its minimum is taken of the series smoothed
+over a centred 0.05 window (SPEC 7; ``circularity_min_raw`` is the raw minimum).
+
+Tolerances (test case 1):
+
+{TOLERANCES}
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import diagnostics as dg
+from ..boundaries import Box, VelocityBC
+from ..materials import Fluid
+from ..model import FieldBCs, Model
+from ..params import param
+from ..physics import Gravity, Viscosity
+from ..physics.interface import InterfaceGeometry
+from ..physics.surface_tension import SurfaceTension
+from ..simulation import Simulation
+from ..state import Particles
+from ._common import Tolerance, ring_lattice, tolerance_table_doc
+
+NAME = "hysing"
+REFERENCE_LENGTH = "box width"
+TIME_DEPENDENT = True
+
+CASES = {1: dict(rho_b=1000.0, rho_d=100.0, mu_b=10.0, mu_d=1.0, gamma=24.5),
+         2: dict(rho_b=1000.0, rho_d=1.0, mu_b=10.0, mu_d=0.1, gamma=1.96)}
+
+
+@dataclass(frozen=True)
+class Params:
+    test_case: int = param(1, choices=(1, 2), doc="Hysing test case")
+    resolution: int = param(80, low=16, high=2000, doc="particles across the box width")
+    t_end: float = param(3.0, unit="s", low=0.0, low_open=True, doc="end time")
+    record_dt: float = param(0.01, unit="s", low=0.0, low_open=True,
+                             doc="interval of the series (centroid, velocity, circularity)")
+
+
+TOLERANCES = [
+    Tolerance("rise_velocity_max", 0.2417, "relative", 0.015, "test_case=1, resolution=80"),
+    Tolerance("t_rise_velocity_max", 0.92, "absolute", 0.05, "test_case=1, resolution=80"),
+    Tolerance("circularity_min", 0.9013, "relative", 0.01, "test_case=1, resolution=80"),
+    Tolerance("t_circularity_min", 1.90, "absolute", 0.05, "test_case=1, resolution=80"),
+    Tolerance("centroid_y_final", 1.0813, "relative", 0.01, "test_case=1, resolution=80"),
+    Tolerance("area_drift", 0.0, "absolute", 0.005, "test_case=1, resolution=80"),
+]
+__doc__ = __doc__.format(TOLERANCES=tolerance_table_doc(TOLERANCES))
+
+
+def dimensionless(p: Params) -> dict:
+    c = CASES[p.test_case]
+    g, d = 0.98, 0.5
+    return {"Re": c["rho_b"] * np.sqrt(g * d) * d / c["mu_b"],
+            "Eo": c["rho_b"] * g * d**2 / c["gamma"], "rho_ratio": c["rho_b"] / c["rho_d"],
+            "M": c["mu_d"] / c["mu_b"]}
+
+
+def build(p: Params, numerics=None) -> Simulation:
+    c = CASES[p.test_case]
+    dx = 1.0 / p.resolution
+    center = np.array([0.5, 0.5])
+    x = ring_lattice((0.0, 0.0), (1.0, 2.0), dx, center, 0.25 + 4 * dx)
+    parts = Particles(x=x, v=np.zeros_like(x), m=np.ones(len(x)),
+                      phase=(np.linalg.norm(x - center, axis=1) < 0.25).astype(np.int32),
+                      id=np.arange(len(x)))
+    box = Box((0.0, 0.0), (1.0, 2.0))
+    bcs = FieldBCs(velocity={"x-": VelocityBC("free_slip"), "x+": VelocityBC("free_slip"),
+                             "y-": VelocityBC("no_slip"), "y+": VelocityBC("no_slip")})
+    fluids = [Fluid(rho=c["rho_b"], mu=c["mu_b"]), Fluid(rho=c["rho_d"], mu=c["mu_d"])]
+    model = Model(parts, box, dx, fluids,
+                  [Viscosity(), SurfaceTension(c["gamma"]), Gravity((0.0, -0.98))],
+                  bcs=bcs, numerics=numerics, geometry=InterfaceGeometry())
+    sim = Simulation(model, p.t_end)
+    sim.params = p
+    sim.area0 = dg.area(model)
+
+    def rec(s):
+        m = s.model
+        s.record(t=m.time, centroid_y=dg.centroid(m)[1], rise_velocity=dg.mean_velocity(m)[1],
+                 circularity=dg.circularity(m), area_drift=dg.area(m) / s.area0 - 1.0)
+    sim.add_callback(rec, every_time=p.record_dt, name="series")
+    return sim
+
+
+def numerics_overrides(p: Params) -> dict:
+    """Declared numerical override (SPEC 12): at density ratio 1000 the default viscous
+    form's grad(mu).grad(v)^T term, divided by the light phase's density, is unstable at the
+    viscous time step (TC2 blew up at t = 0.14); the density-weighted form is used."""
+    return {"viscous_form": "full_weighted"} if p.test_case == 2 else {}
+
+
+def reference(p: Params) -> dict:
+    if p.test_case != 1:
+        return {}
+    return {t.metric: t.reference for t in TOLERANCES}
+
+
+def smooth(t, y, window=0.05):
+    out = np.empty_like(y)
+    for i, ti in enumerate(t):
+        sel = np.abs(t - ti) <= window / 2 + 1e-12
+        out[i] = np.mean(y[sel])
+    return out
+
+
+def measure(sim) -> dict:
+    s = sim.series_arrays()
+    t = s["t"]
+    iv = int(np.argmax(s["rise_velocity"]))
+    cs = smooth(t, s["circularity"])
+    ic = int(np.nanargmin(cs))
+    return {"rise_velocity_max": float(s["rise_velocity"][iv]),
+            "t_rise_velocity_max": float(t[iv]),
+            "circularity_min": float(cs[ic]), "t_circularity_min": float(t[ic]),
+            "circularity_min_raw": float(np.nanmin(s["circularity"])),
+            "centroid_y_final": float(s["centroid_y"][-1]),
+            "area_drift": float(s["area_drift"][-1]),
+            "area_drift_max": float(np.max(np.abs(s["area_drift"])))}

@@ -1,0 +1,74 @@
+import numpy as np
+import pytest
+
+from sphehd.cases import laplace as lp
+from sphehd.params import resolve
+from sphehd.physics.surface_tension import csf_balanced
+from sphehd import operators as ops
+from sphehd.timestepping import prepare
+
+
+def geometry(npd, layout="rings", curvature="corrected"):
+    from sphehd.numerics import Numerics
+    sim = lp.build(resolve(lp.Params, {"resolution": 2 * npd, "layout": layout}),
+                   numerics=Numerics(curvature=curvature))
+    m = sim.model
+    ctx = prepare(m)
+    r = np.linalg.norm(m.particles.x - sim.center, axis=1)
+    return sim, m, ctx, r
+
+
+def test_curvature_of_circle_converges():
+    """Circle of radius R resolved by 50 / 100 / 200 particles across 2R (rings): the
+    mean curvature over the interface band is +1/R (sign test) with an error that falls
+    with resolution (measured 5e-4, 8e-5, 4e-5); the local error kappa_i r_i - 1 has RMS
+    0.4 %, 1.0 %, 1.8 % (particle-layout noise, growing like R/dx)."""
+    errs = []
+    for npd in (50, 100, 200):
+        sim, m, ctx, r = geometry(npd)
+        band = ctx.reliable & (np.abs(r - 0.01) < m.dx)
+        k = ctx.kappa[band]
+        assert np.all(k > 0)                         # kappa = +1/R with n into the drop
+        errs.append(abs(k.mean() * 0.01 - 1))
+        local = k * r[band] - 1
+        assert np.sqrt(np.mean(local**2)) < 0.027
+    assert errs[0] < 1e-3 and errs[1] < errs[0] and errs[2] < errs[1] * 1.5
+    assert errs[2] < 1e-4
+
+
+def test_normals_point_into_drop_and_cutoff():
+    sim, m, ctx, r = geometry(50)
+    x = m.particles.x - sim.center
+    rel = ctx.reliable
+    cosang = -np.einsum("ij,ij->i", ctx.nhat[rel], x[rel]) / r[rel]
+    assert np.all(cosang > 0.95)
+    # far from the interface the colour gradient vanishes and normals are not reliable
+    assert not np.any(rel & (np.abs(r - 0.01) > 3 * m.h))
+
+
+def test_adami_form_biased_at_band_edges():
+    """The Adami reproducing divergence, truncated to reliable neighbours, over-estimates
+    the curvature at the edges of the band: its delta-weighted mean is 3.5 % high at
+    R/dx = 15 where the corrected form is within 0.5 % (why 'corrected' is the default)."""
+    for form, lo, hi in (("adami", 1.02, 1.06), ("corrected", 0.995, 1.005)):
+        sim, m, ctx, r = geometry(30, curvature=form)
+        d = np.sqrt((ctx.gradC**2).sum(1))
+        rel = ctx.reliable
+        wmean = np.sum(ctx.kappa[rel] * d[rel]) / np.sum(d[rel]) * 0.01
+        assert lo < wmean < hi, (form, wmean)
+
+
+def test_csf_is_balanced_by_pressure_of_same_operator():
+    """With a constant pair curvature the CSF acceleration equals the pressure force of
+    p = gamma kappa C to round-off (SPEC 2 balanced force)."""
+    sim, m, ctx, r = geometry(40)
+    nl = ctx.nl
+    gamma, kappa = 0.01, 100.0
+    kap_all = np.full(nl.n_all, kappa)
+    rel_all = np.ones(nl.n_all, dtype=bool)
+    a_s = csf_balanced(nl.ptr, nl.col, nl.dx, nl.r, nl.dwdr, ctx.C_all, kap_all, rel_all,
+                       ctx.vol_all, ctx.rho_all, gamma, nl.n, ctx.Linv)
+    gp = ops.weighted_gradient(nl.ptr, nl.col, nl.dx, nl.r, nl.dwdr, gamma * kappa * ctx.C_all,
+                               ctx.vol_all, 1.0 / ctx.rho_all, nl.n, ctx.Linv, True)
+    np.testing.assert_allclose(a_s, gp, rtol=1e-12, atol=1e-12 * np.abs(gp).max())
+    assert np.abs(gp).max() > 0

@@ -1,0 +1,59 @@
+"""Fast two-phase validation subset (CI sizes; tolerances 1.5x the errors measured at these
+sizes, SPEC 12). Full-size runs: ``sphehd run laplace`` (resolution 100),
+``sphehd run hysing`` (resolution 80), listed with their numbers in docs/status.md."""
+import pytest
+
+from sphehd.runner import run_case
+
+
+def run(case, **kw):
+    res = run_case(case, kw, write=False, quiet=True)
+    assert res["status"] == "ok", res["reason"]
+    return res
+
+
+def test_laplace_40():
+    # measured at resolution 40 (10 particles per radius), t_end 0.5 s:
+    # dp = 1.0300 (gamma/R = 1), dp_l2 = 0.0117, area drift -6.0e-4
+    m = run("laplace", resolution=40, t_end=0.5)["metrics"]
+    assert abs(m["dp"] - 1.0) < 0.045
+    assert m["dp_l2"] < 0.0175
+    assert abs(m["area_drift"]) < 9e-4
+
+
+def test_hysing_tc1_early_rise_against_basilisk():
+    # Basilisk (shared/reference/hysing_tc1_basilisk_h128.csv) at t = 0.5:
+    # rise velocity 0.19593, centroid 0.55429. Measured at resolution 32 with the full
+    # viscous form: 0.19696 (+0.53 %) and 0.55496 (+0.12 %); with the Hu-Adams form alone
+    # the rise velocity was 0.2249 (+15 %).
+    m = run("hysing", resolution=32, t_end=0.5)["metrics"]
+    assert abs(m["rise_velocity_max"] / 0.19593 - 1) < 0.008
+    assert abs(m["centroid_y_final"] / 0.55429 - 1) < 0.0018
+    assert abs(m["area_drift"]) < 0.005
+
+
+def test_hysing_tc2_density_ratio_1000_runs():
+    # measured at resolution 32 to t = 0.3: area drift -0.42 %
+    r = run("hysing", resolution=32, t_end=0.3, test_case=2)
+    assert abs(r["metrics"]["area_drift"]) < 0.0063
+
+
+def test_bubble_breakup_short_run_stable():
+    # measured at resolution 36 to t* = 1: final area drift 0.063 %, max 2.0 %
+    m = run("bubble_breakup", resolution=36, t_end_star=1.0)["metrics"]
+    assert abs(m["area_drift"]) < 0.00095 and m["area_drift_max"] < 0.030
+    assert m["fragments_final"] == 1
+
+
+@pytest.mark.slow
+def test_laplace_100():
+    m = run("laplace", resolution=100)["metrics"]
+    assert abs(m["dp"] - 1.0) <= 0.02 and m["dp_l2"] <= 0.03
+
+
+@pytest.mark.slow
+def test_hysing_tc1_80():
+    m = run("hysing", resolution=80)["metrics"]
+    assert abs(m["rise_velocity_max"] / 0.2417 - 1) <= 0.015
+    assert abs(m["circularity_min"] / 0.9013 - 1) <= 0.01
+    assert abs(m["centroid_y_final"] / 1.0813 - 1) <= 0.01
