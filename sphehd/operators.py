@@ -79,6 +79,20 @@ def _inv_small(B, out):
     out[2, 2] = (B[0, 0] * B[1, 1] - B[0, 1] * B[1, 0]) / det
 
 
+@njit(cache=True, inline="always")
+def store_corrected(Linv, i, g, use_corr, out):
+    """out[i] = Linv[i] @ g (Bonet-Lok corrected) or g."""
+    dim = g.shape[0]
+    for a in range(dim):
+        if use_corr:
+            s = 0.0
+            for b in range(dim):
+                s += Linv[i, a, b] * g[b]
+            out[i, a] = s
+        else:
+            out[i, a] = g[a]
+
+
 @njit(parallel=True, cache=True)
 def correction_matrices(ptr, col, dx, r, dwdr, vol_all, n):
     """Bonet-Lok matrices B_i^-1, shape (n, dim, dim)."""
@@ -109,15 +123,7 @@ def gradient(ptr, col, dx, r, dwdr, f_all, vol_all, n, Linv, use_corr):
             f = vol_all[j] * (f_all[j] - f_all[i]) * dwdr[k] / r[k]
             for a in range(dim):
                 g[a] += f * dx[k, a]
-        if use_corr:
-            for a in range(dim):
-                s = 0.0
-                for b in range(dim):
-                    s += Linv[i, a, b] * g[b]
-                out[i, a] = s
-        else:
-            for a in range(dim):
-                out[i, a] = g[a]
+        store_corrected(Linv, i, g, use_corr, out)
     return out
 
 
@@ -194,15 +200,7 @@ def weighted_gradient(ptr, col, dx, r, dwdr, f_all, vol_all, a_all, n, Linv, use
                 g[a] += f * dx[k, a]
         for a in range(dim):
             g[a] /= vol_all[i]
-        if use_corr:
-            for a in range(dim):
-                s = 0.0
-                for b in range(dim):
-                    s += Linv[i, a, b] * g[b]
-                out[i, a] = s
-        else:
-            for a in range(dim):
-                out[i, a] = g[a]
+        store_corrected(Linv, i, g, use_corr, out)
     return out
 
 

@@ -22,6 +22,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
+from ..operators import store_corrected
+
 
 @njit(parallel=True, cache=True)
 def csf_balanced(ptr, col, dx, r, dwdr, C_all, kappa_all, rel_all, vol_all, rho_all, gamma,
@@ -49,10 +51,8 @@ def csf_balanced(ptr, col, dx, r, dwdr, C_all, kappa_all, rel_all, vol_all, rho_
             for a in range(dim):
                 g[a] += f * dx[k, a]
         for a in range(dim):
-            s = 0.0
-            for b in range(dim):
-                s += Linv[i, a, b] * g[b]
-            out[i, a] = s / vol_all[i]
+            g[a] /= vol_all[i]
+        store_corrected(Linv, i, g, True, out)
     return out
 
 
