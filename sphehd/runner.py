@@ -208,8 +208,14 @@ def _finish(mod, case, sim, params, numerics, outdir, meta, t0, quiet, write):
         sim.run()
         metrics = mod.measure(sim)
     except (SimulationError, SolverError) as e:
+        # the step that failed raised before it changed the particles: the model holds the
+        # last good state, which is kept as the checkpoint
         status, reason = "failed", str(e)
         metrics = {}
+        if write:
+            write_checkpoint(sim, checkpoint_path(outdir), meta)
+            reason += (f"; last good state (step {sim.model.step_count}, "
+                       f"t = {sim.model.time:.6g} s) kept in {checkpoint_path(outdir)}")
     except KeyboardInterrupt as e:
         interrupted = True
         status, reason = "failed", f"interrupted by the user ({e})"

@@ -96,3 +96,19 @@ def test_ctrl_c_writes_checkpoint_and_resume_finishes(tmp_path):
     assert checkpoint_path(out).exists()
     res = resume_run(out, quiet=True)
     assert res["status"] == "ok" and res["sim_time"] == pytest.approx(1.0)
+
+
+def test_failed_run_keeps_last_good_state(tmp_path):
+    """A run that goes wrong (here: a lid so fast that particles cross the walls) stops
+    with status "failed", a reason saying what, where and when, and a checkpoint of the
+    last good state."""
+    out = tmp_path / "bad"
+    r = run_case("lid_cavity", {"resolution": 12, "U": 1e4, "t_end": 1.0, "cfl": 1.0},
+                 out=out, quiet=True)
+    assert r["status"] == "failed"
+    assert "step" in r["reason"] and "t =" in r["reason"] and "last good state" in r["reason"]
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["status"] == "failed"
+    with np.load(checkpoint_path(out)) as z:
+        x = z["p_x"]
+    assert np.all(np.isfinite(x)) and x.min() >= 0.0 and x.max() <= 1.0
