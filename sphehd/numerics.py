@@ -36,6 +36,9 @@ class Numerics:
                                      "(rho0 - rho)/(rho0 dt^2) added to div v*/dt")
     curvature: str = param("corrected", choices=("adami", "corrected"),
                            doc="curvature form (physics/interface.py)")
+    curvature_smoothing: bool = param(False, doc="delta-weighted Shepard average of kappa "
+                                                 "(did not cure the Hysing instability at "
+                                                 "resolution 48; off)")
     viscous_form: str = param("full", choices=("hu_adams", "full", "full_weighted"),
                               doc="viscous term: div(mu grad v) or div(mu (grad v + grad v^T))")
     grad_correction: bool = param(True, doc="Bonet-Lok correction of the pressure gradient "

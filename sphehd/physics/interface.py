@@ -92,6 +92,26 @@ def corrected_curvature(ptr, col, dx, r, dwdr, nhat_all, rel_all, vol_all, n):
     return kappa
 
 
+@njit(parallel=True, cache=True)
+def smooth_curvature(ptr, col, w, kappa_all, weight_all, rel_all, n, w0):
+    """kappa~_i = sum_j kappa_j d_j W_ij / sum_j d_j W_ij over reliable j (self included),
+    d = |grad C|: a delta-weighted Shepard average that damps the particle-scale noise of
+    the curvature on disordered interfaces (it grows like R/dx)."""
+    out = np.zeros(n)
+    for i in prange(n):
+        if not rel_all[i]:
+            continue
+        s = w0 * weight_all[i] * kappa_all[i]
+        d = w0 * weight_all[i]
+        for k in range(ptr[i], ptr[i + 1]):
+            j = col[k]
+            if rel_all[j]:
+                s += w[k] * weight_all[j] * kappa_all[j]
+                d += w[k] * weight_all[j]
+        out[i] = s / d if d > 0.0 else kappa_all[i]
+    return out
+
+
 class InterfaceGeometry:
     """Computes ``C``, ``gradC``, ``nhat``, ``reliable`` and ``kappa`` into the step context."""
     name = "interface"
@@ -114,6 +134,9 @@ class InterfaceGeometry:
         rel_all = reliable[ctx.src_all]
         form = adami_curvature if model.numerics.curvature == "adami" else corrected_curvature
         kappa = form(nl.ptr, nl.col, nl.dx, nl.r, nl.dwdr, nhat_all, rel_all, ctx.vol_all, n)
+        if model.numerics.curvature_smoothing:
+            kappa = smooth_curvature(nl.ptr, nl.col, nl.w, kappa[ctx.src_all],
+                                     mag[ctx.src_all], rel_all, n, model.w0)
         ctx.C = C
         ctx.C_all = C_all
         ctx.gradC = gradC
