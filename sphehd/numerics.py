@@ -34,6 +34,10 @@ class Numerics:
     density_relax: float = param(0.2, low=0.0, high=1.0,
                                  doc="weight of the density-invariant PPE source "
                                      "(rho0 - rho)/(rho0 dt^2) added to div v*/dt")
+    void_relax: float = param(0.0, low=0.0, high=1.0,
+                              doc="weight of the per-particle density-invariant source for "
+                                  "errors beyond void_threshold")
+    void_threshold: float = param(0.05, low=0.0, high=1.0, doc="dead band of void_relax")
     curvature: str = param("corrected", choices=("adami", "corrected"),
                            doc="curvature form (physics/interface.py)")
     curvature_smoothing: bool = param(False, doc="delta-weighted Shepard average of kappa "

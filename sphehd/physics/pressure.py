@@ -55,6 +55,19 @@ def phase_density_error(model):
     return out
 
 
+def void_density_error(model, threshold):
+    """Per-particle density error e_i = (rho0_k - rho_i)/rho0_k beyond a dead band:
+    sign(e) max(|e| - threshold, 0). A density-invariant source (Shao & Lo 2003) acting only
+    on large local errors (voids, clusters), which the velocity-divergence PPE lets grow,
+    while the percent-level fluctuations of disordered particles are left alone."""
+    p = model.particles
+    rho0 = np.zeros(p.n)
+    for k, r0 in model.rho_bar0.items():
+        rho0[p.phase == k] = r0
+    e = (rho0 - p.rho) / rho0
+    return np.sign(e) * np.maximum(np.abs(e) - threshold, 0.0)
+
+
 def pressure_ghost_map(model, ctx, v_star, dt):
     """(sign, offset) of the pressure on each ghost for this step."""
     g = ctx.ghosts
@@ -98,8 +111,12 @@ def assemble_ppe(model, ctx, v_star, dt):
     A = csr_from_arrays(data, indices, indptr, n)
     src = div / dt
     relax = model.numerics.density_relax
-    if relax > 0:
+    void = model.numerics.void_relax
+    if relax > 0 or void > 0:
         dens = relax * phase_density_error(model) / (dt * dt)
+        if void > 0:
+            dens = dens + void * void_density_error(model, model.numerics.void_threshold) \
+                / (dt * dt)
         if not has_dirichlet(model):
             # closed or periodic box: only the part compatible with a fixed total volume
             # (zero volume-weighted mean) can be enforced; a uniform part is dropped here,
