@@ -43,8 +43,15 @@ def main():
     for rd in runs:
         run = sphehd.load(rd)
         s = run["series"]
-        res = run["metrics"]["params"]["resolution"]
-        a1.plot(s["t"], s["rise_velocity"], label=f"sphehd {res}")
+        met = run["metrics"]
+        res = met["params"]["resolution"]
+        from sphehd.numerics import Numerics
+        changed = [f"{k}={v}" for k, v in met["numerics"].items()
+                   if v != getattr(Numerics(), k, v)]
+        label = f"sphehd {res}" + (f" ({', '.join(changed)})" if changed else "")
+        if met["status"] != "ok":
+            label += f", failed at t = {met['sim_time']:.2f}"
+        a1.plot(s["t"], s["rise_velocity"], label=label)
         a2.plot(s["t"], smooth(s["t"], s["circularity"]))
     a1.plot([0.92], [0.2417], "rx", ms=8, label="benchmark max")
     a2.plot([1.90], [0.9013], "rx", ms=8)
