@@ -38,6 +38,8 @@ class Numerics:
                               doc="weight of the per-particle density-invariant source for "
                                   "errors beyond void_threshold")
     void_threshold: float = param(0.05, low=0.0, high=1.0, doc="dead band of void_relax")
+    interface_shift_band: str = param("contact", choices=("reliable", "contact"),
+                                      doc="where shifting is made tangential (shifting.py)")
     curvature: str = param("corrected", choices=("adami", "corrected"),
                            doc="curvature form (physics/interface.py)")
     curvature_smoothing: bool = param(False, doc="delta-weighted Shepard average of kappa "

@@ -99,7 +99,7 @@ def projection_step(model, dt: float, limiter: str) -> StepInfo:
         vmax = float(np.sqrt((v_new**2).sum(axis=1).max(initial=0.0)))
         dr = shifting.xu_shift(model, ctx, vmax, dt)
         if dr is not None and model.geometry is not None:
-            dr = shifting.tangential_near_interface(ctx, dr)
+            dr = shifting.tangential_near_interface(ctx, dr, model)
         if dr is not None:
             v_all = ctx.ghosts.extend(v_new, ctx.vsign, ctx.voff)
             p_all = ctx.ghosts.extend(pres, *pmap_parts)

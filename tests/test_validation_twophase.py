@@ -14,7 +14,7 @@ def run(case, **kw):
 
 def test_laplace_40():
     # measured at resolution 40 (10 particles per radius), t_end 0.5 s:
-    # dp = 1.0300 (gamma/R = 1), dp_l2 = 0.0117, area drift -6.0e-4
+    # dp = 1.0300 (gamma/R = 1), dp_l2 = 0.0117, area drift -5.8e-4
     m = run("laplace", resolution=40, t_end=0.5)["metrics"]
     assert abs(m["dp"] - 1.0) < 0.045
     assert m["dp_l2"] < 0.0175
@@ -23,19 +23,20 @@ def test_laplace_40():
 
 def test_hysing_tc1_early_rise_against_basilisk():
     # Basilisk (shared/reference/hysing_tc1_basilisk_h128.csv) at t = 0.5:
-    # rise velocity 0.19593, centroid 0.55429. Measured at resolution 32 with the full
-    # viscous form: 0.19696 (+0.53 %) and 0.55496 (+0.12 %); with the Hu-Adams form alone
-    # the rise velocity was 0.2249 (+15 %).
+    # rise velocity 0.19593, centroid 0.55429. Measured at resolution 32: 0.19589
+    # (-0.02 %) and 0.55489 (+0.11 %); with the Hu-Adams viscous form alone the rise
+    # velocity was 0.2249 (+15 %). The velocity bound is 0.3 %, not 1.5x the measured
+    # 0.02 %: that is below the changes seen from summation order alone (~0.1 %).
     m = run("hysing", resolution=32, t_end=0.5)["metrics"]
-    assert abs(m["rise_velocity_max"] / 0.19593 - 1) < 0.008
-    assert abs(m["centroid_y_final"] / 0.55429 - 1) < 0.0018
+    assert abs(m["rise_velocity_max"] / 0.19593 - 1) < 0.003
+    assert abs(m["centroid_y_final"] / 0.55429 - 1) < 0.0017
     assert abs(m["area_drift"]) < 0.005
 
 
 def test_hysing_tc2_density_ratio_1000_runs():
-    # measured at resolution 32 to t = 0.3: area drift -0.42 %
+    # measured at resolution 32 to t = 0.3: area drift -0.12 %
     r = run("hysing", resolution=32, t_end=0.3, test_case=2)
-    assert abs(r["metrics"]["area_drift"]) < 0.0063
+    assert abs(r["metrics"]["area_drift"]) < 0.0018
 
 
 @pytest.mark.slow

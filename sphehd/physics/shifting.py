@@ -4,12 +4,17 @@ dr_i = alpha sum_j (r_ij / r_ij^3) r0^2 v_max dt, alpha = 0.05, r0 the initial s
 dx, summed over fluid neighbours and ghosts (so walls repel). Shifting moves particles,
 not the fluid: the fields they carry are corrected to the new positions by
 psi += dr . grad psi (Xu et al. 2009). The interface-aware form (two phases): particles
-with a reliable interface normal keep only the tangential part (I - n n) dr, so that
-shifting does not carry particles across the interface (SPEC 6).
+that could be carried across the interface keep only the tangential part (I - n n) dr
+(SPEC 6). By default these are only the particles with a particle of the other phase
+within 1.5 dx (``interface_shift_band = "contact"``); making the whole band of reliable
+normals (2h each side) tangential-only let voids open inside the Hysing bubble, which
+blew up at t = 1.0-1.3 (resolutions 48 and 80), while with the contact band resolution 48
+reaches t = 1.5 with the centroid within 0.04 % of Basilisk.
 """
 from __future__ import annotations
 
 import numpy as np
+from numba import njit, prange
 
 from .. import operators as ops
 
@@ -35,9 +40,28 @@ def correct_fields(model, ctx, dr, fields_all):
     return out
 
 
-def tangential_near_interface(ctx, dr):
-    """(I - n n) dr where the interface normal is reliable."""
+@njit(parallel=True, cache=True)
+def next_to_other_phase(ptr, col, r, phase_all, n, dist):
+    """True for particles with a particle of the other phase closer than ``dist``."""
+    out = np.zeros(n, dtype=np.bool_)
+    for i in prange(n):
+        for k in range(ptr[i], ptr[i + 1]):
+            if r[k] < dist and phase_all[col[k]] != phase_all[i]:
+                out[i] = True
+                break
+    return out
+
+
+def tangential_near_interface(ctx, dr, model=None):
+    """(I - n n) dr for the particles that could cross the interface: those with a reliable
+    normal (``interface_shift_band = "reliable"``, the band of 2h each side) or only those
+    with a particle of the other phase within 1.5 dx (``"contact"``)."""
     rel = ctx.reliable
+    if model is not None and model.numerics.interface_shift_band == "contact":
+        nl = ctx.nl
+        near = next_to_other_phase(nl.ptr, nl.col, nl.r, model.particles.phase[ctx.src_all],
+                                   nl.n, 1.5 * model.dx)
+        rel = rel & near
     nh = ctx.nhat[rel]
     d = dr[rel]
     dr = dr.copy()
