@@ -40,6 +40,8 @@ class Numerics:
     void_threshold: float = param(0.05, low=0.0, high=1.0, doc="dead band of void_relax")
     interface_shift_band: str = param("contact", choices=("reliable", "contact"),
                                       doc="where shifting is made tangential (shifting.py)")
+    interface_contact: float = param(1.5, low=0.5, high=6.0,
+                                     doc="contact distance in dx for interface_shift_band")
     curvature: str = param("corrected", choices=("adami", "corrected"),
                            doc="curvature form (physics/interface.py)")
     curvature_smoothing: bool = param(False, doc="delta-weighted Shepard average of kappa "

@@ -55,12 +55,12 @@ def next_to_other_phase(ptr, col, r, phase_all, n, dist):
 def tangential_near_interface(ctx, dr, model=None):
     """(I - n n) dr for the particles that could cross the interface: those with a reliable
     normal (``interface_shift_band = "reliable"``, the band of 2h each side) or only those
-    with a particle of the other phase within 1.5 dx (``"contact"``)."""
+    with a particle of the other phase within ``interface_contact`` dx (``"contact"``)."""
     rel = ctx.reliable
     if model is not None and model.numerics.interface_shift_band == "contact":
         nl = ctx.nl
         near = next_to_other_phase(nl.ptr, nl.col, nl.r, model.particles.phase[ctx.src_all],
-                                   nl.n, 1.5 * model.dx)
+                                   nl.n, model.numerics.interface_contact * model.dx)
         rel = rel & near
     nh = ctx.nhat[rel]
     d = dr[rel]
