@@ -36,6 +36,8 @@ class Simulation:
         self.stopped_by = None
         self.progress = None        # object with update(t) and close(), e.g. a tqdm bar
         self._interrupted = False
+        self.dt_first = None
+        self.dt_floor = 1e-4       # stop when dt falls below this fraction of the first dt
 
     def add_callback(self, fn, every_steps=0, every_time=0.0, name=""):
         """Call ``fn(sim)`` every ``every_steps`` steps or ``every_time`` simulated seconds
@@ -97,6 +99,14 @@ class Simulation:
                     raise KeyboardInterrupt(f"interrupted at step {m.step_count}, "
                                             f"t = {m.time:.6g} s")
                 dt, limiter = m.stable_dt()
+                if self.dt_first is None:
+                    self.dt_first = dt
+                elif dt < self.dt_floor * self.dt_first:
+                    from .errors import SimulationError
+                    raise SimulationError(
+                        f"time step collapsed to {dt:.3e} s ({limiter} bound; first step "
+                        f"{self.dt_first:.3e} s): the run is blowing up",
+                        step=m.step_count + 1, t=m.time)
                 remaining = self.stop_time - m.time
                 if dt >= remaining:
                     dt, limiter = remaining, limiter + "+stop"

@@ -112,3 +112,16 @@ def test_failed_run_keeps_last_good_state(tmp_path):
     with np.load(checkpoint_path(out)) as z:
         x = z["p_x"]
     assert np.all(np.isfinite(x)) and x.min() >= 0.0 and x.max() <= 1.0
+
+
+def test_time_step_collapse_stops_the_run():
+    from sphehd.cases import couette
+    from sphehd.errors import SimulationError
+    from sphehd.params import resolve
+    sim = couette.build(resolve(couette.Params, {"resolution": 8, "t_end": 1.0}))
+    sim.max_steps = 3
+    sim.run()
+    sim.max_steps = None
+    sim.model.particles.v[0, 0] = 1e9        # a blow-up: the CFL bound collapses
+    with pytest.raises(SimulationError, match="time step collapsed"):
+        sim.run()
