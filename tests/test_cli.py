@@ -74,3 +74,15 @@ def test_case_file_round_trip_and_validation(tmp_path):
     bad.write_text('case = "couette"\n[params]\nresolutoin = 3\n')
     r = cli("run", "--config", str(bad))
     assert r.returncode == 2 and "did you mean 'resolution'" in r.stderr
+
+
+def test_example_case_files_are_valid():
+    from pathlib import Path
+    from sphehd.cases import CASES, get_case
+    from sphehd.config import read_case_file
+    from sphehd.params import resolve
+    files = sorted(Path(__file__).resolve().parents[1].glob("examples/cases/*.toml"))
+    assert {f.stem for f in files} == set(CASES)
+    for f in files:
+        case, params = read_case_file(f)
+        resolve(get_case(case).Params, params)
