@@ -1,6 +1,7 @@
 """Benchmark: step time of ``taylor_green`` at several sizes, per stage, as JSON.
 
     sphehd bench [--sizes 10000,40000,160000] [--steps 5] [--repeats 3] [--json FILE]
+                 [--cases taylor_green,laplace]
     python -m sphehd.bench
 
 For each size: median wall seconds per step over ``repeats`` timed blocks of ``steps``
@@ -38,11 +39,18 @@ def machine():
             "python": platform.python_version(), "numba": numba.__version__}
 
 
-def time_size(n_target, steps, repeats):
-    from .cases import taylor_green as tg
+BENCH_CASES = {
+    "taylor_green": {},
+    "laplace": {"rho_d": 100.0},          # two phases, density ratio 10
+}
+
+
+def time_size(n_target, steps, repeats, case="taylor_green"):
+    from .cases import get_case
     from .params import resolve
-    res = max(8, int(round(np.sqrt(n_target))))
-    sim = tg.build(resolve(tg.Params, {"resolution": res}))
+    mod = get_case(case)
+    res = max(16, int(round(np.sqrt(n_target))))
+    sim = mod.build(resolve(mod.Params, {"resolution": res, **BENCH_CASES[case]}))
     m = sim.model
     m.step()                       # warm-up (compilation, AMG setup)
     per_step, stages, iters = [], [], []
@@ -84,23 +92,27 @@ def startup(cache_dir):
     return float(out.stdout.strip().splitlines()[-1])
 
 
-def main(sizes=(10000, 40000, 160000), steps=5, repeats=3, json_path=None):
+def main(sizes=(10000, 40000, 160000), steps=5, repeats=3, json_path=None,
+         cases=("taylor_green",)):
     with tempfile.TemporaryDirectory() as cache:
         cold = startup(cache)
         warm = [startup(cache) for _ in range(3)]
-    result = {"machine": machine(), "case": "taylor_green",
+    result = {"machine": machine(), "case": cases[0],
               "startup_s": {"cold_cache": cold, "warm_cache_median": statistics.median(warm)},
               "sizes": []}
-    for n in sizes:
-        result["sizes"].append(time_size(n, steps, repeats))
-        print(f"# {result['sizes'][-1]['particles']} particles: "
-              f"{1e3 * result['sizes'][-1]['wall_s_per_step_median']:.1f} ms/step",
-              file=sys.stderr)
-    s = result["sizes"]
-    if len(s) >= 2:
-        result["scaling_exponent"] = float(np.polyfit(
-            np.log([r["particles"] for r in s]),
-            np.log([r["wall_s_per_step_median"] for r in s]), 1)[0])
+    for case in cases:
+        rows = []
+        for n in sizes:
+            rows.append(dict(time_size(n, steps, repeats, case), case=case))
+            print(f"# {case}: {rows[-1]['particles']} particles: "
+                  f"{1e3 * rows[-1]['wall_s_per_step_median']:.1f} ms/step", file=sys.stderr)
+        result["sizes"].extend(rows)
+        if len(rows) >= 2:
+            result.setdefault("scaling_exponent_by_case", {})[case] = float(np.polyfit(
+                np.log([r["particles"] for r in rows]),
+                np.log([r["wall_s_per_step_median"] for r in rows]), 1)[0])
+    if "scaling_exponent_by_case" in result:
+        result["scaling_exponent"] = result["scaling_exponent_by_case"][cases[0]]
     text = json.dumps(result, indent=2)
     print(text)
     if json_path:

@@ -66,6 +66,8 @@ def main(argv=None):
     b.add_argument("--steps", type=int, default=5)
     b.add_argument("--repeats", type=int, default=3)
     b.add_argument("--json", default=None, help="also write the JSON here")
+    b.add_argument("--cases", default="taylor_green",
+                   help="comma-separated: taylor_green, laplace (density ratio 10)")
     args = ap.parse_args(argv)
     try:
         if args.cmd == "list":
@@ -104,8 +106,13 @@ def main(argv=None):
             return _code(resume_run(args.run_dir, t_end=args.t_end, quiet=args.quiet))
         if args.cmd == "bench":
             from .bench import main as bench_main
+            cases = tuple(c.strip() for c in args.cases.split(","))
+            from .bench import BENCH_CASES
+            for c in cases:
+                if c not in BENCH_CASES:
+                    raise ConfigError(f"--cases: {c!r} not in {sorted(BENCH_CASES)}")
             return bench_main([int(s) for s in args.sizes.split(",")], args.steps,
-                              args.repeats, args.json)
+                              args.repeats, args.json, cases)
     except ConfigError as e:
         print(f"sphehd: error: {e}", file=sys.stderr)
         return 2
