@@ -23,7 +23,7 @@ def one(args):
     t_cap = np.sqrt(1000.0 * R**3 / gamma)
     r = run_case("laplace", {"R": R, "gamma": gamma, "L_over_R": 8.0, "dx": 0.025,
                              "t_end": ncap * t_cap}, write=False, quiet=True)
-    return R, gamma, r["status"], r["metrics"].get("dp", np.nan), r["wall_s"]
+    return R, gamma, r["status"], r["metrics"].get("dp", np.nan), r["wall_s"], r["reason"]
 
 
 def main():
@@ -36,6 +36,9 @@ def main():
     with ProcessPoolExecutor(args.jobs) as ex:
         rows = list(ex.map(one, tasks))
     out = {}
+    for r in rows:
+        if r[2] != "ok":
+            print(f"R = {r[0]}, gamma = {r[1]}: run failed: {r[5]}")
     for gamma in GAMMAS:
         sel = [r for r in rows if r[1] == gamma and r[2] == "ok"]
         inv = np.array([1 / r[0] for r in sel])
