@@ -29,8 +29,7 @@ from .params import ConfigError, as_dict, resolve
 
 def split_overrides(case_mod, overrides: dict):
     """Separate case parameters from numerics keys; validate both (ConfigError)."""
-    case_keys = set(dataclasses.fields(case_mod.Params) and
-                    (f.name for f in dataclasses.fields(case_mod.Params)))
+    case_keys = {f.name for f in dataclasses.fields(case_mod.Params)}
     cp, nm = {}, {}
     for k, v in overrides.items():
         if k in case_keys:
