@@ -7,7 +7,6 @@ Writes the run folder (metrics.json, series.csv) and a plot of the centre-line v
 beside Ghia's points, and prints each metric beside its reference and tolerance.
 """
 import argparse
-from pathlib import Path
 
 import matplotlib
 

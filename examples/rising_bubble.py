@@ -19,6 +19,7 @@ import numpy as np  # noqa: E402
 
 import sphehd  # noqa: E402
 from sphehd.cases.hysing import smooth  # noqa: E402
+from sphehd.numerics import non_default  # noqa: E402
 from sphehd.runner import run_case  # noqa: E402
 
 
@@ -45,9 +46,7 @@ def main():
         s = run["series"]
         met = run["metrics"]
         res = met["params"]["resolution"]
-        from sphehd.numerics import Numerics
-        changed = [f"{k}={v}" for k, v in met["numerics"].items()
-                   if v != getattr(Numerics(), k, v)]
+        changed = [f"{k}={v}" for k, v in non_default(met["numerics"]).items()]
         label = f"sphehd {res}" + (f" ({', '.join(changed)})" if changed else "")
         if met["status"] != "ok":
             label += f", failed at t = {met['sim_time']:.2f}"

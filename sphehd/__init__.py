@@ -12,6 +12,8 @@ __version__ = "0.1.0"
 
 from .params import ConfigError  # noqa: E402
 
+__all__ = ["ConfigError", "load", "__version__"]
+
 
 def load(run_dir):
     """Metrics, series and snapshots of a run folder (see :func:`sphehd.output.load`)."""

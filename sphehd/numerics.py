@@ -54,3 +54,9 @@ class Numerics:
 
 
 NUMERICS_KEYS = tuple(Numerics.__dataclass_fields__)
+
+
+def non_default(values: dict) -> dict:
+    """The entries of a numerics dict that differ from the defaults."""
+    default = Numerics()
+    return {k: v for k, v in values.items() if k in NUMERICS_KEYS and v != getattr(default, k)}

@@ -20,7 +20,7 @@ from pathlib import Path
 from . import __version__
 from .cases import get_case
 from .errors import SimulationError, SolverError
-from .numerics import NUMERICS_KEYS, Numerics
+from .numerics import NUMERICS_KEYS, Numerics, non_default
 from .config import write_case_file
 from .checkpoint import checkpoint_path, read_meta, restore, write_checkpoint
 from .output import SnapshotWriter, write_json, write_series_csv
@@ -80,13 +80,10 @@ def run_case(case, overrides=None, out=None, overwrite=False, quiet=False, write
             "checkpoint_every": checkpoint_every, "snapshot_every": snapshot_every,
             "snapshot_dt": snapshot_dt, "vtk": vtk, "log_every": log_every}
     if write:
-        write_json(outdir / "params.json", {"case": case, **as_dict(params),
-                                            **{k: v for k, v in as_dict(numerics).items()
-                                               if v != getattr(Numerics(), k)}})
+        resolved = {**as_dict(params), **non_default(as_dict(numerics))}
+        write_json(outdir / "params.json", {"case": case, **resolved})
         write_json(outdir / "run.json", meta)
-        write_case_file(outdir / "case.toml", case,
-                        {**as_dict(params), **{k: v for k, v in as_dict(numerics).items()
-                                               if v != getattr(Numerics(), k)}})
+        write_case_file(outdir / "case.toml", case, resolved)
     _attach(sim, outdir, meta, quiet=quiet, mod=mod, params=params)
     return _finish(mod, case, sim, params, numerics, outdir, meta, t0, quiet, write)
 

@@ -1,5 +1,4 @@
 import numpy as np
-import pytest
 
 from sphehd.cases import laplace as lp
 from sphehd.params import resolve

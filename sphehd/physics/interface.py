@@ -37,7 +37,7 @@ def shepard_colour(ptr, col, w, c_all, n, w0):
 
 @njit(parallel=True, cache=True)
 def adami_curvature(ptr, col, dx, r, dwdr, nhat_all, rel_all, vol_all, n):
-    """Curvature at reliable particles (0 elsewhere) and the count of reliable neighbours."""
+    """Adami et al. (2010) curvature at reliable particles (0 elsewhere)."""
     dim = dx.shape[1]
     kappa = np.zeros(n)
     for i in prange(n):

@@ -47,12 +47,18 @@ def phase_density_error(model):
     """
     p = model.particles
     out = np.zeros(p.n)
-    for k, rho0 in model.rho_bar0.items():
-        sel = p.phase == k
-        if sel.any():
-            rho_k = float(np.sum(p.m[sel]) / np.sum(p.vol[sel]))
-            out[sel] = (rho0 - rho_k) / rho0
+    for k, sel in _phases(model):
+        rho0 = model.rho_bar0[k]
+        out[sel] = (rho0 - float(np.sum(p.m[sel]) / np.sum(p.vol[sel]))) / rho0
     return out
+
+
+def _phases(model):
+    """(phase index, particle mask) for each phase present with a reference density."""
+    for k in model.rho_bar0:
+        sel = model.particles.phase == k
+        if sel.any():
+            yield k, sel
 
 
 def void_density_error(model, threshold):
@@ -62,8 +68,8 @@ def void_density_error(model, threshold):
     while the percent-level fluctuations of disordered particles are left alone."""
     p = model.particles
     rho0 = np.zeros(p.n)
-    for k, r0 in model.rho_bar0.items():
-        rho0[p.phase == k] = r0
+    for k, sel in _phases(model):
+        rho0[sel] = model.rho_bar0[k]
     e = (rho0 - p.rho) / rho0
     return np.sign(e) * np.maximum(np.abs(e) - threshold, 0.0)
 
@@ -75,7 +81,6 @@ def pressure_ghost_map(model, ctx, v_star, dt):
     offset = np.zeros(g.ng)
     rho_src = model.particles.rho[g.src]
     vs = v_star[g.src]
-    dim = model.box.dim
 
     def visit(mask, d, side, xw, xc):
         bc = model.bcs.pressure.get(side, ScalarBC())
