@@ -162,6 +162,36 @@ class Ghosts:
         self.walk(x[self.src], visit)
         return sign, offset
 
+    def gradient_map(self, x, bcs: dict):
+        """(sign, offset) of shape (ng, dim) for the gradient of a scalar with per-side
+        ``ScalarBC``s (SPEC 3): across a Dirichlet wall the normal component is kept and
+        the tangential ones flip (plus twice the tangential gradient of a wall value that
+        varies linearly along the wall); across a Neumann wall the reverse (a reflection).
+        E = -grad phi takes the same signs and the negated offset."""
+        dim = self.box.dim
+        sign = np.ones((self.ng, dim))
+        offset = np.zeros((self.ng, dim))
+
+        def visit(mask, d, side, xw, xc):
+            bc = bcs.get(side, ScalarBC())
+            if bc.kind == "dirichlet":
+                g = np.zeros(dim)
+                if bc.gradient:
+                    g[:] = bc.gradient
+                for c in range(dim):
+                    if c != d:
+                        sign[mask, c] *= -1.0
+                        offset[mask, c] = 2.0 * g[c] - offset[mask, c]
+            elif bc.kind == "neumann":
+                sign[mask, d] *= -1.0
+                offset[mask, d] = -offset[mask, d]
+            else:
+                raise ValueError(f"side {side}: scalar boundary kind {bc.kind!r} not in "
+                                 "('dirichlet', 'neumann')")
+
+        self.walk(x[self.src], visit)
+        return sign, offset
+
     def vector_map(self, x, bcs: dict, normal_even=False):
         """(sign, offset) of shape (ng, dim) for the velocity with per-side ``VelocityBC``s.
 

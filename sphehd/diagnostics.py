@@ -69,12 +69,31 @@ def laplace_jump(model, center, R, gamma):
     return dp, float(np.sqrt(np.mean(err**2)) / ref), float(np.abs(err).max() / ref)
 
 
-def colour_grid(model, spacing=None, pad=0.0):
-    """Shepard-interpolated colour on a grid of ``spacing`` (default dx/2) over the box."""
+def drop_window(model, margin=None):
+    """(lo, hi) of the drop particles' bounding box grown by ``margin`` (default 3h),
+    clipped to the box: the contour functions only need the colour there."""
+    m = drop_mask(model)
+    lo = np.asarray(model.box.lo, float)
+    hi = np.asarray(model.box.hi, float)
+    if not m.any():
+        return lo, hi
+    margin = 3 * model.h if margin is None else margin
+    x = model.particles.x[m]
+    return np.maximum(x.min(axis=0) - margin, lo), np.minimum(x.max(axis=0) + margin, hi)
+
+
+def colour_grid(model, spacing=None, pad=0.0, window=None):
+    """Shepard-interpolated colour on a grid of ``spacing`` (default dx/2) over the box
+    (or over ``window`` = (lo, hi), on the same grid points as the whole box)."""
     p = model.particles
     spacing = spacing or model.dx / 2
     lo = np.asarray(model.box.lo, float) - pad
     hi = np.asarray(model.box.hi, float) + pad
+    if window is not None:
+        wlo, whi = (np.asarray(w, float) for w in window)
+        k0 = np.maximum(np.floor((wlo - lo) / spacing), 0)
+        k1 = np.ceil((whi - lo) / spacing)
+        lo, hi = lo + k0 * spacing, np.minimum(lo + k1 * spacing, hi)
     xs = np.arange(lo[0] + spacing / 2, hi[0], spacing)
     ys = np.arange(lo[1] + spacing / 2, hi[1], spacing)
     X, Y = np.meshgrid(xs, ys)
@@ -91,10 +110,12 @@ def colour_grid(model, spacing=None, pad=0.0):
     return xs, ys, C.reshape(X.shape)
 
 
-def contour(model, level=0.5, spacing=None):
-    """Closed lines of the C = level contour, a list of (m, 2) arrays."""
+def contour(model, level=0.5, spacing=None, window="drop"):
+    """Closed lines of the C = level contour, a list of (m, 2) arrays; ``window="drop"``
+    evaluates the colour only around the drop particles, ``None`` over the whole box."""
     import contourpy
-    xs, ys, C = colour_grid(model, spacing)
+    win = drop_window(model) if window == "drop" else window
+    xs, ys, C = colour_grid(model, spacing, window=win)
     gen = contourpy.contour_generator(xs, ys, C, line_type="Separate")
     return gen.lines(level)
 

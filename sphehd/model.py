@@ -152,6 +152,11 @@ class Model:
               "rho_bar0": np.array([self.rho_bar0.get(k, np.nan) for k in range(len(self.fluids))])}
         for k, v in self.ppe.state().items():
             st["ppe_" + k] = v
+        for term in self.terms:
+            solver = getattr(term, "solver", None)
+            if solver is not None:
+                for k, v in solver.state().items():
+                    st[f"term_{term.name}_{k}"] = v
         return st
 
     def set_state(self, st: dict):
@@ -161,6 +166,11 @@ class Model:
             self.rho_bar0 = {k: float(v) for k, v in enumerate(np.asarray(st["rho_bar0"]))
                              if np.isfinite(v)}
         self.ppe.set_state({k[4:]: v for k, v in st.items() if k.startswith("ppe_")})
+        for term in self.terms:
+            solver = getattr(term, "solver", None)
+            pre = f"term_{term.name}_"
+            if solver is not None and any(k.startswith(pre) for k in st):
+                solver.set_state({k[len(pre):]: v for k, v in st.items() if k.startswith(pre)})
 
 
 __all__ = ["Model", "FieldBCs", "StepInfo", "Fluid", "Box", "ScalarBC", "VelocityBC"]

@@ -134,9 +134,18 @@ def _log_header(log, sim, meta, mod, params):
     if callable(dimless):
         log.info("dimensionless numbers: %s", ", ".join(f"{k} = {v:.4g}"
                                                         for k, v in dimless(params).items()))
+    if getattr(sim, "overridden", None):
+        log.info("preset values overridden by: %s", ", ".join(sim.overridden))
     m = sim.model
     log.info("%d particles, dx = %.6g, h = %.6g, t_end = %.6g s", m.particles.n, m.dx, m.h,
              sim.stop_time)
+
+
+def case_tolerances(mod, params):
+    """The case's tolerance rows for these parameters (a case whose reference depends on
+    its parameters, e.g. an ehd_drop preset, has ``tolerances(params)``)."""
+    fn = getattr(mod, "tolerances", None)
+    return fn(params) if callable(fn) else mod.TOLERANCES
 
 
 def _attach(sim, outdir, meta, quiet=True, mod=None, params=None):
@@ -228,7 +237,7 @@ def _finish(mod, case, sim, params, numerics, outdir, meta, t0, quiet, write):
         log.info("stage seconds: %s", timings)
     ref = mod.reference(params)
     checks = []
-    for tol in mod.TOLERANCES:
+    for tol in case_tolerances(mod, params):
         val = metrics.get(tol.metric)
         checks.append({**tol.as_dict(), "value": val,
                        "error": tol.error(val) if val is not None else None,

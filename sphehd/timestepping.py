@@ -2,7 +2,9 @@
 
 1. ghosts and neighbours; density and volume from positions (Hu & Adams 2006),
    correction matrices, ghost velocities                       [``prepare``]
-2. (thermal, 3. electric stages: added by later terms)
+2. (thermal stage: added by a later term)
+3. electric stage: terms with a ``stage(model, ctx)`` method (the potential solve of
+   :mod:`sphehd.physics.electric`), in the order of ``model.terms``
 4. predictor  v* = v^n + dt sum(active term accelerations)
 5. PPE        div(grad p / rho) = div v* / dt                   [physics.pressure]
 6. corrector  v^(n+1) = v* - dt G(p; 1/rho)
@@ -71,6 +73,14 @@ def projection_step(model, dt: float, limiter: str) -> StepInfo:
     p = model.particles
     ctx = prepare(model)
     model.ctx = ctx
+    solves = []
+    # 2-3. field stages (their solves are logged with the PPE's)
+    for term in model.terms:
+        stage = getattr(term, "stage", None)
+        if stage is not None:
+            info_stage = stage(model, ctx)
+            if info_stage is not None:
+                solves.append(info_stage)
     # 4. predictor
     with model.timer("forces"):
         acc = np.zeros_like(p.v)
@@ -116,7 +126,7 @@ def projection_step(model, dt: float, limiter: str) -> StepInfo:
     model.time += dt
     model.step_count += 1
     info_step = StepInfo(step=model.step_count, t=model.time, dt=dt, limiter=limiter,
-                         solves=[info], max_speed=vmax)
+                         solves=solves + [info], max_speed=vmax)
     model.last_info = info_step
     return info_step
 

@@ -7,7 +7,8 @@ from __future__ import annotations
 import importlib
 
 CASES = ("poiseuille", "couette", "taylor_green", "lid_cavity", "hydrostatic", "laplace",
-         "hysing", "bubble_breakup")
+         "hysing", "bubble_breakup", "ehd_layers", "ehd_cylinder",
+         "ehd_drop")
 
 
 def get_case(name):

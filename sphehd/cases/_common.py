@@ -83,9 +83,11 @@ def kinetic_energy(model):
     return 0.5 * float(np.sum(p.m * (p.v**2).sum(axis=1)))
 
 
-def ring_lattice(lo, hi, dx, center, r_rings):
-    """Particles on concentric rings (spacing dx, radii (k + 1/2) dx up to ``r_rings``)
-    around ``center`` and on the lattice of spacing dx elsewhere in [lo, hi].
+def ring_lattice(lo, hi, dx, center, r_rings, r_interface=None):
+    """Particles on concentric rings (spacing dx, radii (k + 1/2 + s) dx up to ``r_rings``)
+    around ``center`` and on the lattice of spacing dx elsewhere in [lo, hi]. The shift s
+    puts ``r_interface`` (e.g. the drop radius) midway between two rings (s = 0 when it
+    is a multiple of dx); a ring of radius below dx/4 is a single centre point.
 
     A drop of radius R (R/dx an integer) then has a smooth interface between two rings
     instead of a lattice staircase, whose normals vary by tens of degrees over a kernel
@@ -95,13 +97,17 @@ def ring_lattice(lo, hi, dx, center, r_rings):
     center = np.asarray(center, float)
     pts = []
     k = 0
-    while (k + 0.5) * dx <= r_rings:
-        rad = (k + 0.5) * dx
-        m = max(int(round(2 * np.pi * rad / dx)), 1)
+    s = 0.0
+    if r_interface is not None:
+        s = r_interface / dx - np.floor(r_interface / dx)
+        s = s - 1.0 if s >= 0.5 else s
+    while (k + 0.5 + s) * dx <= r_rings:
+        rad = (k + 0.5 + s) * dx
+        m = max(int(round(2 * np.pi * rad / dx)), 1) if rad >= 0.25 * dx else 1
         th = (np.arange(m) + 0.5 * (k % 2)) * 2 * np.pi / m
         pts.append(center + rad * np.stack([np.cos(th), np.sin(th)], axis=1))
         k += 1
-    r_out = k * dx
+    r_out = (k + s) * dx
     lat = lattice(lo, hi, dx)
     keep = np.linalg.norm(lat - center, axis=1) >= r_out + 0.5 * dx
     x = np.concatenate(pts + [lat[keep]])

@@ -61,7 +61,7 @@ def build(p: Params, numerics=None) -> Simulation:
     W, H = 6 * R, 10 * R
     dx = W / p.resolution
     c = np.array([3 * R, 2 * R])
-    x = ring_lattice((0.0, 0.0), (W, H), dx, c, R + 4 * dx)
+    x = ring_lattice((0.0, 0.0), (W, H), dx, c, R + 4 * dx, r_interface=R)
     parts = Particles(x=x, v=np.zeros_like(x), m=np.ones(len(x)),
                       phase=(np.linalg.norm(x - c, axis=1) < R).astype(np.int32),
                       id=np.arange(len(x)))

@@ -72,7 +72,7 @@ def build(p: Params, numerics=None) -> Simulation:
     c = CASES[p.test_case]
     dx = 1.0 / p.resolution
     center = np.array([0.5, 0.5])
-    x = ring_lattice((0.0, 0.0), (1.0, 2.0), dx, center, 0.25 + 4 * dx)
+    x = ring_lattice((0.0, 0.0), (1.0, 2.0), dx, center, 0.25 + 4 * dx, r_interface=0.25)
     parts = Particles(x=x, v=np.zeros_like(x), m=np.ones(len(x)),
                       phase=(np.linalg.norm(x - center, axis=1) < 0.25).astype(np.int32),
                       id=np.arange(len(x)))

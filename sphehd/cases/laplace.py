@@ -80,7 +80,7 @@ def build(p: Params, numerics=None) -> Simulation:
     L = n_side * dx
     c = np.array([L / 2, L / 2])
     if p.layout == "rings":
-        x = ring_lattice((0.0, 0.0), (L, L), dx, c, p.R + 4 * dx)
+        x = ring_lattice((0.0, 0.0), (L, L), dx, c, p.R + 4 * dx, r_interface=p.R)
     else:
         x = lattice((0.0, 0.0), (L, L), dx)
     parts = Particles(x=x, v=np.zeros_like(x), m=np.ones(len(x)),

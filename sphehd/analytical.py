@@ -1,0 +1,114 @@
+"""Analytical reference solutions (each with its formula and source).
+
+Conventions (SPEC): S = eps_d/eps_b, R = cond_d/cond_b, M = mu_d/mu_b, a the drop radius,
+theta measured from the field direction, Ca_E = eps_b E0^2 a / gamma.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+
+# --- leaky-dielectric drop ------------------------------------------------------------
+
+def ca_e(eps_b, E0, a, gamma):
+    """Electric capillary number Ca_E = eps_b E0^2 a / gamma."""
+    return eps_b * E0**2 * a / gamma
+
+
+def D_2D(S, R, Ca_E):
+    """Small-deformation 2D (circular cylinder) drop deformation in a uniform field,
+    D = Ca_E (R^2 + R + 1 - 3 S) / (3 (1 + R)^2), positive for a prolate drop
+    (SPEC V3; Feng 1999, the 'Feng' formula of Almasi 2022 with eps_d/S = eps_b).
+    Valid for D << 1 in Stokes flow."""
+    return Ca_E * (R**2 + R + 1.0 - 3.0 * S) / (3.0 * (1.0 + R) ** 2)
+
+
+def D_taylor_3d(S, R, M, Ca_E):
+    """Taylor's 3D small-deformation result (Taylor 1966; SPEC 9):
+    D = (9/16) Ca_E Phi / (2 + R)^2, Phi = R^2 + 1 - 2 S + 3 (R - S)(2 + 3 M)/(5 (1 + M)).
+    A 3D theory; reported beside D_2D only."""
+    phi = R**2 + 1.0 - 2.0 * S + 3.0 * (R - S) * (2.0 + 3.0 * M) / (5.0 * (1.0 + M))
+    return 9.0 / 16.0 * Ca_E * phi / (2.0 + R) ** 2
+
+
+def circulation_U(eps_b, E0, a, mu_b, S, R, M):
+    """Velocity scale of the 2D Stokes EHD circulation (Energies 2022 eq. 39; SPEC V4):
+    U = (eps_b E0^2 a / mu_b) (R - S) / (2 (1 + M) (1 + R)^2)."""
+    return eps_b * E0**2 * a / mu_b * (R - S) / (2.0 * (1.0 + M) * (1.0 + R) ** 2)
+
+
+def circulation_velocity(rho, theta, U):
+    """(v_r, v_theta) of the 2D Stokes circulation at r/a = ``rho`` (Energies 2022
+    eqs. 35-38; SPEC V4):
+    inside  v_r = U (rho^3 - rho) cos 2 theta,  v_theta = U (rho - 2 rho^3) sin 2 theta;
+    outside v_r = U (1/rho - 1/rho^3) cos 2 theta,  v_theta = -U sin 2 theta / rho^3.
+    At the surface v_theta = -U sin 2 theta: for R > S (U > 0) the surface flow runs from
+    the equator to the poles."""
+    rho = np.asarray(rho, float)
+    theta = np.asarray(theta, float)
+    c2, s2 = np.cos(2 * theta), np.sin(2 * theta)
+    inside = rho <= 1.0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        vr = np.where(inside, U * (rho**3 - rho) * c2, U * (1 / rho - 1 / rho**3) * c2)
+        vt = np.where(inside, U * (rho - 2 * rho**3) * s2, -U * s2 / rho**3)
+    return vr, vt
+
+
+def circulation_direction(S, R):
+    """"equator_to_pole" for R > S, "pole_to_equator" for R < S (SPEC V3)."""
+    return "equator_to_pole" if R > S else "pole_to_equator"
+
+
+def capillary_period(rho_d, rho_b, a, gamma):
+    """Period of the n = 2 capillary oscillation of a 2D drop,
+    T2 = 2 pi sqrt((rho_d + rho_b) a^3 / (6 gamma)) (Lamb 1932, cylinder; SPEC V3)."""
+    return 2.0 * np.pi * np.sqrt((rho_d + rho_b) * a**3 / (6.0 * gamma))
+
+
+# --- reference fields -------------------------------------------------------------------
+
+def layer_fields(h1, h2, cond1, cond2, V):
+    """Fields of two planar layers in series between electrodes at potential difference V
+    (SPEC 10): cond1 E1 = cond2 E2, E1 h1 + E2 h2 = V. Returns (E1, E2)."""
+    E1 = V / (h1 + h2 * cond1 / cond2)
+    return E1, E1 * cond1 / cond2
+
+
+def layer_surface_charge(eps1, E1, eps2, E2):
+    """Free surface charge per unit area at the layer interface, eps2 E2 - eps1 E1 (Gauss;
+    E the normal field component from layer 1 to 2; SPEC 10)."""
+    return eps2 * E2 - eps1 * E1
+
+
+def inclusion_interior_field(E0, R):
+    """Uniform interior field of a circular inclusion of conductivity ratio R in an
+    unbounded uniform field E0 (2D): 2 E0 / (1 + R) (SPEC 10; e.g. Jackson, Classical
+    Electrodynamics, 4.4 for the dielectric cylinder)."""
+    return 2.0 * E0 / (1.0 + R)
+
+
+def inclusion_interior_field_box(E0, R, a, L):
+    """Interior field with the first image correction of electrodes at distance L/2
+    (issue 4): 2 E0/(1 + R) [1 + pi (R - 1) a^2 / (4 (R + 1) (L/2)^2)]."""
+    return inclusion_interior_field(E0, R) * (1.0 + np.pi * (R - 1.0) * a**2
+                                               / (4.0 * (R + 1.0) * (L / 2.0) ** 2))
+
+
+def inclusion_potential(x, y, E0, a, R):
+    """Potential of the inclusion problem, field E0 along +y at infinity, centre at 0:
+    outside phi = -E0 cos(theta) (r - a^2 (R - 1)/((R + 1) r)), inside
+    phi = -2 E0 r cos(theta)/(1 + R), theta from the y axis (SPEC 10)."""
+    x = np.asarray(x, float)
+    y = np.asarray(y, float)
+    r = np.hypot(x, y)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        out = -E0 * y * (1.0 - a**2 * (R - 1.0) / ((R + 1.0) * r**2))
+    return np.where(r < a, -2.0 * E0 * y / (1.0 + R), out)
+
+
+# --- thermocapillary migration ------------------------------------------------------------
+
+def tc_migration_2d(M, k_r):
+    """Terminal U/U_r of a 2D drop in unbounded creeping thermocapillary flow,
+    1 / (2 (1 + M) (1 + k_r)) (SPEC V7), U_r = -gamma_T |grad T| a / mu_b."""
+    return 1.0 / (2.0 * (1.0 + M) * (1.0 + k_r))

@@ -1,0 +1,98 @@
+"""Circular inclusion in a uniform field, no flow (issue 4; SPEC 10).
+
+Setup: square box of side L = 16 a (``L_over_a``), inclusion of radius a at the centre with
+conductivity ratio ``R_ratio`` = cond_in/cond_out (cond_out = 1), electrodes on the bottom
+and top walls with phi = E0 L/2 and -E0 L/2 (field E0 along +y), insulating sides; one
+potential solve. Particles on rings around the inclusion. Reference length: the box side L
+(32 particles per radius at L/a = 16 is resolution 512).
+
+Reference: the uniform interior field 2 E0/(1 + R) of the unbounded problem with the first
+image correction of the electrodes, [1 + pi (R - 1) a^2/(4 (R + 1)(L/2)^2)] (good to about
+0.1 % at L/a = 16). Metrics: ``E_inside_error`` = max over particles with r < a - 2h of
+|E - E_ref| / E_ref, ``E_inside_mean_error`` the mean of the same, ``solve_iterations``.
+
+Tolerances:
+
+{TOLERANCES}
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import analytical as an
+from ..boundaries import Box, ScalarBC
+from ..materials import Fluid
+from ..model import Model
+from ..params import ConfigError, param
+from ..physics.electric import ElectricField
+from ..simulation import Simulation
+from ..state import Particles
+from ._common import Tolerance, ring_lattice, tolerance_table_doc
+
+NAME = "ehd_cylinder"
+REFERENCE_LENGTH = "box side L"
+TIME_DEPENDENT = False
+
+
+@dataclass(frozen=True)
+class Params:
+    R_ratio: float = param(3.0, low=0.0, low_open=True, doc="cond_in / cond_out")
+    a: float = param(1.0, unit="m", low=0.0, low_open=True, doc="inclusion radius")
+    L_over_a: float = param(16.0, low=4.0, high=100.0, doc="box side over a")
+    E0: float = param(1.0, unit="V/m", low=0.0, low_open=True, doc="applied field")
+    resolution: int = param(512, low=16, high=8000, doc="particles across L")
+
+    def validate(self):
+        if self.resolution / self.L_over_a < 4:
+            raise ConfigError(f"parameter 'resolution': the inclusion radius must span at "
+                              f"least 4 particles (resolution / L_over_a = "
+                              f"{self.resolution / self.L_over_a:.3g})")
+
+
+TOLERANCES = [
+    Tolerance("E_inside_error", 0.0, "max", 0.01, "resolution=512 (32 per radius)"),
+]
+__doc__ = __doc__.format(TOLERANCES=tolerance_table_doc(TOLERANCES))
+
+
+def build(p: Params, numerics=None) -> Simulation:
+    L = p.L_over_a * p.a
+    dx = L / p.resolution
+    c = np.array([L / 2, L / 2])
+    x = ring_lattice((0.0, 0.0), (L, L), dx, c, p.a + 4 * dx, r_interface=p.a)
+    parts = Particles(x=x, v=np.zeros_like(x), m=np.ones(len(x)),
+                      phase=(np.linalg.norm(x - c, axis=1) < p.a).astype(np.int32),
+                      id=np.arange(len(x)))
+    fluids = [Fluid(rho=1.0, mu=1.0, eps=1.0, cond=1.0),
+              Fluid(rho=1.0, mu=1.0, eps=1.0, cond=p.R_ratio)]
+    el = ElectricField({"y-": ScalarBC("dirichlet", p.E0 * L / 2),
+                        "y+": ScalarBC("dirichlet", -p.E0 * L / 2)}, force=False)
+    model = Model(parts, Box((0.0, 0.0), (L, L)), dx, fluids, [el], numerics=numerics)
+    sim = Simulation(model, 0.0)
+    sim.params = p
+    sim.electric = el
+    sim.center = c
+    return sim
+
+
+def reference(p: Params) -> dict:
+    return {"E_inside": an.inclusion_interior_field_box(p.E0, p.R_ratio, p.a,
+                                                        p.L_over_a * p.a),
+            "E_inside_unbounded": an.inclusion_interior_field(p.E0, p.R_ratio),
+            "E_inside_error": 0.0}
+
+
+def measure(sim) -> dict:
+    p = sim.params
+    m = sim.model
+    info = sim.electric.stage(m, m.ctx)
+    E = m.ctx.E
+    r = np.linalg.norm(m.particles.x - sim.center, axis=1)
+    sel = r < p.a - 2 * m.h
+    Eref = reference(p)["E_inside"]
+    err = np.linalg.norm(E[sel] - np.array([0.0, Eref]), axis=1) / Eref
+    return {"E_inside_error": float(err.max()), "E_inside_mean_error": float(err.mean()),
+            "E_inside_mean": float(np.mean(E[sel, 1])), "n_inside": int(sel.sum()),
+            "solve_iterations": info.iterations, "solve_residual": info.residual}

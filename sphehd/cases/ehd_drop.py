@@ -1,0 +1,305 @@
+"""Leaky-dielectric drop in a uniform field (SPEC V3-V4; Comput. Math. Appl. 2019 5.3,
+Energies 2022 Tables 3-4).
+
+Setup: drop of radius ``R_drop`` = 0.5 at the centre of a square box of side L = 8 R
+(``L_over_R``), rho = 1000 and mu = 1 in both phases, field E0 = 1 V/m along the vertical
+(phi = E0 L on the top electrode, 0 on the bottom one, insulating sides), no-slip walls,
+pressure all-Neumann with the mean removed (``pressure_bc = "mean_zero"``, SPEC 11; the
+thesis's Dirichlet top is ``"dirichlet_top"``). Particles on rings around the drop.
+Reference length: the box side (``resolution`` particles across it; 240 is SPEC's size).
+
+Materials: ``preset`` sd1...sd5 sets (eps_d, cond_d, eps_b, cond_b, gamma) of SPEC V3 and
+section 9 (gamma = 1 N/m for SD1-SD4, 3 N/m for SD5); explicit ``eps_d``, ``cond_d``,
+``eps_b``, ``cond_b``, ``gamma`` (> 0) override the preset (the override is logged), or
+``S`` and ``R_ratio`` give the drop's values from the bulk ones (giving them together with
+``eps_d``/``cond_d`` is an error). A value of 0 means "from the preset".
+
+Runs until D is steady by SPEC V3's test (t >= 3 T2, T2 = 2 pi sqrt((rho_d + rho_b) a^3 /
+(6 gamma)); the mean of D over the last period within 1 % of the mean over the period
+before; peak-to-peak over the last period <= 2 % of |D|; centroid within 0.02 a of the
+centre) or until ``t_end`` (300 s), in which case ``steady`` is false.
+
+Metrics: ``D`` (mean over the last T2 of the C = 0.5 contour extents, SPEC 7; signed,
+> 0 prolate along the field), ``D_moments`` (second moments), ``D_2D`` (theory),
+``D_over_D2D``, ``Ca_E``, ``D_rel_error`` against the Basilisk reference of the preset,
+``t_steady``, ``centroid_drift`` (/a), ``area_drift``, ``u_theta_45`` (surface tangential
+velocity at 45 degrees from the field: the coefficient c of a least-squares fit
+u_theta = c sin 2 theta over the particles within dx of r = a), ``u_theta_45_theory``
+(= -U of SPEC V4), ``circulation`` ("equator_to_pole" when c < 0). The series D(t),
+D_moments(t), centroid and u_theta_45(t) go to series.csv.
+
+Tolerances (SD1 defaults; the D reference and bound follow the preset: 7 % for SD1-SD3,
+15 % for SD4-SD5 at resolution 240):
+
+{TOLERANCES}
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import analytical as an
+from .. import diagnostics as dg
+from ..boundaries import Box, ScalarBC
+from ..materials import Fluid
+from ..model import FieldBCs, Model
+from ..params import ConfigError, param
+from ..physics import Viscosity
+from ..physics.electric import ElectricField
+from ..physics.interface import InterfaceGeometry
+from ..physics.surface_tension import SurfaceTension
+from ..simulation import Simulation
+from ..state import Particles
+from ._common import Tolerance, ring_lattice, tolerance_table_doc
+
+NAME = "ehd_drop"
+REFERENCE_LENGTH = "box side L"
+TIME_DEPENDENT = True
+
+# (eps_d, cond_d, eps_b, cond_b, gamma): SPEC V3 (S, R) with the bulk values that follow
+PRESETS = {
+    "sd1": (0.3, 40.0, 0.6, 20.0, 1.0),
+    "sd2": (0.5, 40.0, 1.0, 20.0, 1.0),
+    "sd3": (0.5, 150.0, 1.0, 50.0, 1.0),
+    "sd4": (0.5, 1.0, 1.0, 20.0, 1.0),
+    "sd5": (3.0, 10.0, 0.6, 20.0, 3.0),
+}
+# Basilisk 2D VOF at 64 cells per diameter (SPEC V3) and the thesis's D_N (not a target)
+D_BASILISK = {"sd1": 0.0631, "sd2": 0.1096, "sd3": 0.1418, "sd4": -0.066, "sd5": -0.219}
+D_THESIS = {"sd1": 0.077, "sd2": 0.121, "sd3": 0.157, "sd4": -0.040, "sd5": -0.097}
+D_BOUND = {"sd1": 0.07, "sd2": 0.07, "sd3": 0.07, "sd4": 0.15, "sd5": 0.15}
+
+
+@dataclass(frozen=True)
+class Params:
+    preset: str = param("sd1", choices=("sd1", "sd2", "sd3", "sd4", "sd5", "none"),
+                        doc="material set of SPEC V3 ('none': give all values)")
+    eps_d: float = param(0.0, unit="F/m", low=0.0, doc="drop permittivity (0: preset)")
+    cond_d: float = param(0.0, unit="S/m", low=0.0, doc="drop conductivity (0: preset)")
+    eps_b: float = param(0.0, unit="F/m", low=0.0, doc="bulk permittivity (0: preset)")
+    cond_b: float = param(0.0, unit="S/m", low=0.0, doc="bulk conductivity (0: preset)")
+    S: float = param(0.0, low=0.0, doc="eps_d/eps_b (0: not given)")
+    R_ratio: float = param(0.0, low=0.0, doc="cond_d/cond_b (0: not given)")
+    gamma: float = param(0.0, unit="N/m", low=0.0, doc="surface tension (0: preset)")
+    E0: float = param(1.0, unit="V/m", low=0.0, low_open=True, doc="applied field")
+    mu_d: float = param(1.0, unit="Pa s", low=0.0, low_open=True, doc="drop viscosity")
+    mu_b: float = param(1.0, unit="Pa s", low=0.0, low_open=True, doc="bulk viscosity")
+    rho_d: float = param(1000.0, unit="kg/m^3", low=0.0, low_open=True, doc="drop density")
+    rho_b: float = param(1000.0, unit="kg/m^3", low=0.0, low_open=True, doc="bulk density")
+    R_drop: float = param(0.5, unit="m", low=0.0, low_open=True, doc="drop radius a")
+    L_over_R: float = param(8.0, low=3.0, high=100.0, doc="box side over R_drop")
+    resolution: int = param(240, low=16, high=8000, doc="particles across the box side")
+    t_end: float = param(300.0, unit="s", low=0.0, low_open=True,
+                         doc="end time (the steady-state test may stop earlier)")
+    steady_stop: bool = param(True, doc="stop when D is steady (SPEC V3 test)")
+    pressure_bc: str = param("mean_zero", choices=("mean_zero", "dirichlet_top"),
+                             doc="pressure condition")
+    mode: str = param("leaky", choices=("leaky", "perfect"), doc="dielectric model")
+
+    def validate(self):
+        materials(self)
+        if self.resolution / self.L_over_R < 4:
+            raise ConfigError(f"parameter 'resolution': the drop radius must span at least "
+                              f"4 particles (resolution / L_over_R = "
+                              f"{self.resolution / self.L_over_R:.3g})")
+
+
+def materials(p: Params):
+    """(eps_d, cond_d, eps_b, cond_b, gamma, overridden keys) from preset and overrides
+    (SPEC 11); ConfigError when the combination is incomplete or contradictory."""
+    base = PRESETS.get(p.preset, (0.0,) * 5)
+    names = ("eps_d", "cond_d", "eps_b", "cond_b", "gamma")
+    vals = dict(zip(names, base))
+    overridden = []
+    for k in ("eps_b", "cond_b", "gamma"):
+        if getattr(p, k) > 0:
+            vals[k] = getattr(p, k)
+            overridden.append(k)
+    ratio = p.S > 0 or p.R_ratio > 0
+    if ratio:
+        if not (p.S > 0 and p.R_ratio > 0):
+            raise ConfigError("parameters 'S' and 'R_ratio' go together: give both (> 0) "
+                              f"or neither (S = {p.S!r}, R_ratio = {p.R_ratio!r})")
+        if p.eps_d > 0 or p.cond_d > 0:
+            raise ConfigError("give either 'S' and 'R_ratio' or 'eps_d' and 'cond_d', not "
+                              "both (SPEC 11)")
+        vals["eps_d"] = p.S * vals["eps_b"]
+        vals["cond_d"] = p.R_ratio * vals["cond_b"]
+        overridden += ["S", "R_ratio"]
+    else:
+        for k in ("eps_d", "cond_d"):
+            if getattr(p, k) > 0:
+                vals[k] = getattr(p, k)
+                overridden.append(k)
+    missing = [k for k in names if vals[k] <= 0]
+    if missing:
+        raise ConfigError(f"preset {p.preset!r}: parameter(s) {', '.join(missing)} must be "
+                          "given and > 0 (or choose a preset sd1...sd5)")
+    if p.mode == "leaky" and (vals["cond_d"] <= 0 or vals["cond_b"] <= 0):
+        raise ConfigError("conductivities must be > 0 for leaky dielectrics")
+    return (vals["eps_d"], vals["cond_d"], vals["eps_b"], vals["cond_b"], vals["gamma"],
+            overridden)
+
+
+def _is_pure_preset(p):
+    return p.preset != "none" and not materials(p)[5]
+
+
+def tolerances(p: Params):
+    rows = []
+    if _is_pure_preset(p):
+        rows.append(Tolerance("D", D_BASILISK[p.preset], "relative", D_BOUND[p.preset],
+                              "resolution=240, E0=1 (Basilisk reference, SPEC V3)"))
+    eps_d, cond_d, eps_b, cond_b, gamma, _ = materials(p)
+    rows.append(Tolerance("circulation", an.circulation_direction(eps_d / eps_b, cond_d / cond_b),
+                          "equals", None, "all resolutions"))
+    return rows
+
+
+TOLERANCES = tolerances(Params())
+__doc__ = __doc__.format(TOLERANCES=tolerance_table_doc(TOLERANCES))
+
+
+def dimensionless(p: Params) -> dict:
+    eps_d, cond_d, eps_b, cond_b, gamma, _ = materials(p)
+    S, R = eps_d / eps_b, cond_d / cond_b
+    ca = an.ca_e(eps_b, p.E0, p.R_drop, gamma)
+    U = abs(an.circulation_U(eps_b, p.E0, p.R_drop, p.mu_b, S, R, p.mu_d / p.mu_b))
+    return {"S": S, "R": R, "M": p.mu_d / p.mu_b, "Ca_E": ca, "D_2D": an.D_2D(S, R, ca),
+            "Re_circulation": p.rho_b * U * p.R_drop / p.mu_b,
+            "T2": an.capillary_period(p.rho_d, p.rho_b, p.R_drop, gamma),
+            "charge_relaxation_time_b": eps_b / cond_b}
+
+
+def surface_u_theta(model, center, a):
+    """Coefficient c of the least-squares fit u_theta = c sin 2 theta over particles within
+    dx of r = a (theta from the vertical field axis; u_theta > 0 toward the equator)."""
+    x = model.particles.x - center
+    r = np.hypot(x[:, 0], x[:, 1])
+    sel = np.abs(r - a) < model.dx
+    th = np.arctan2(x[sel, 0], x[sel, 1])
+    v = model.particles.v[sel]
+    ut = v[:, 0] * np.cos(th) - v[:, 1] * np.sin(th)
+    s2 = np.sin(2 * th)
+    den = float(np.dot(s2, s2))
+    return float(np.dot(ut, s2) / den) if den > 0 else 0.0
+
+
+def build(p: Params, numerics=None) -> Simulation:
+    eps_d, cond_d, eps_b, cond_b, gamma, overridden = materials(p)
+    L = p.L_over_R * p.R_drop
+    dx = L / p.resolution
+    n_side = int(round(L / dx))
+    c = np.array([L / 2, L / 2])
+    x = ring_lattice((0.0, 0.0), (L, L), dx, c, p.R_drop + 4 * dx, r_interface=p.R_drop)
+    parts = Particles(x=x, v=np.zeros_like(x), m=np.ones(len(x)),
+                      phase=(np.linalg.norm(x - c, axis=1) < p.R_drop).astype(np.int32),
+                      id=np.arange(len(x)))
+    box = Box((0.0, 0.0), (L, L))
+    pres = {"y+": ScalarBC("dirichlet", 0.0)} if p.pressure_bc == "dirichlet_top" else {}
+    fluids = [Fluid(rho=p.rho_b, mu=p.mu_b, eps=eps_b, cond=cond_b),
+              Fluid(rho=p.rho_d, mu=p.mu_d, eps=eps_d, cond=cond_d)]
+    el = ElectricField({"y-": ScalarBC("dirichlet", 0.0),
+                        "y+": ScalarBC("dirichlet", p.E0 * L)}, mode=p.mode)
+    model = Model(parts, box, dx, fluids, [Viscosity(), SurfaceTension(gamma), el],
+                  bcs=FieldBCs(pressure=pres), numerics=numerics,
+                  geometry=InterfaceGeometry())
+    T2 = an.capillary_period(p.rho_d, p.rho_b, p.R_drop, gamma)
+    sim = Simulation(model, p.t_end)
+    sim.params = p
+    sim.center = c
+    sim.T2 = T2
+    sim.area0 = dg.area(model)
+    sim.overridden = overridden
+    sim.t_steady = None
+    del n_side
+
+    def rec(s):
+        m = s.model
+        cen = dg.centroid(m)
+        Dm, _ = dg.deformation_moments(m, axis=1)
+        s.record(t=m.time, D=dg.deformation_extent(m, axis=1), D_moments=Dm,
+                 centroid_x=cen[0], centroid_y=cen[1],
+                 u_theta_45=surface_u_theta(m, c, p.R_drop),
+                 max_speed=dg.max_speed(m), area_drift=dg.area(m) / s.area0 - 1.0)
+    sim.add_callback(rec, every_time=T2 / 40, name="series")
+    if p.steady_stop:
+        sim.stop_when = steady_test
+    return sim
+
+
+def _periods(sim):
+    s = sim.series_arrays()
+    t = s["t"]
+    if len(t) < 10:
+        return None
+    T2 = sim.T2
+    last = t > t[-1] - T2
+    prev = (t > t[-1] - 2 * T2) & ~last
+    return s, last, prev
+
+
+def steady_test(sim) -> bool:
+    """SPEC V3's steady-state test, evaluated on the recorded D series."""
+    p = sim.params
+    if sim.model.time < 3 * sim.T2:
+        return False
+    got = _periods(sim)
+    if got is None:
+        return False
+    s, last, prev = got
+    if not last.any() or not prev.any():
+        return False
+    m_last, m_prev = np.mean(s["D"][last]), np.mean(s["D"][prev])
+    p2p = np.ptp(s["D"][last])
+    drift = np.hypot(s["centroid_x"][-1] - sim.center[0],
+                     s["centroid_y"][-1] - sim.center[1]) / p.R_drop
+    ok = (abs(m_last - m_prev) <= 0.01 * abs(m_last) and p2p <= 0.02 * abs(m_last)
+          and drift <= 0.02)
+    if ok and sim.t_steady is None:
+        sim.t_steady = sim.model.time
+    return ok
+
+
+def reference(p: Params) -> dict:
+    eps_d, cond_d, eps_b, cond_b, gamma, _ = materials(p)
+    S, R, M = eps_d / eps_b, cond_d / cond_b, p.mu_d / p.mu_b
+    ca = an.ca_e(eps_b, p.E0, p.R_drop, gamma)
+    out = {"D_2D": an.D_2D(S, R, ca), "D_taylor_3d": an.D_taylor_3d(S, R, M, ca),
+           "Ca_E": ca, "circulation": an.circulation_direction(S, R),
+           "u_theta_45": -an.circulation_U(eps_b, p.E0, p.R_drop, p.mu_b, S, R, M)}
+    if _is_pure_preset(p):
+        out["D_basilisk"] = D_BASILISK[p.preset] if p.E0 == 1.0 else None
+        out["D_thesis"] = D_THESIS[p.preset] if p.E0 == 1.0 else None
+    return out
+
+
+def measure(sim) -> dict:
+    p = sim.params
+    ref = reference(p)
+    got = _periods(sim)
+    s = sim.series_arrays()
+    if got is not None:
+        _, last, _ = got
+    else:
+        last = np.ones(len(s["t"]), dtype=bool)
+    D = float(np.mean(s["D"][last]))
+    out = {"D": D, "D_moments": float(np.mean(s["D_moments"][last])),
+           "D_2D": ref["D_2D"], "D_over_D2D": D / ref["D_2D"] if ref["D_2D"] else np.nan,
+           "Ca_E": ref["Ca_E"], "D_over_Ca_E": D / ref["Ca_E"],
+           "D_peak": float(s["D"][np.argmax(np.abs(s["D"]))]),
+           "D_last_p2p": float(np.ptp(s["D"][last])),
+           "t_steady": sim.t_steady if sim.t_steady is not None else np.nan,
+           "centroid_drift": float(np.hypot(s["centroid_x"][-1] - sim.center[0],
+                                            s["centroid_y"][-1] - sim.center[1]) / p.R_drop),
+           "area_drift": float(s["area_drift"][-1]),
+           "u_theta_45": float(np.mean(s["u_theta_45"][last])),
+           "u_theta_45_theory": ref["u_theta_45"],
+           "u_theta_45_over_E0sq": float(np.mean(s["u_theta_45"][last])) / p.E0**2,
+           "max_speed": float(s["max_speed"][-1])}
+    out["circulation"] = "equator_to_pole" if out["u_theta_45"] < 0 else "pole_to_equator"
+    if ref.get("D_basilisk"):
+        out["D_rel_error"] = D / ref["D_basilisk"] - 1.0
+    out["steady"] = sim.t_steady is not None
+    return out

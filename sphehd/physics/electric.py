@@ -1,0 +1,208 @@
+"""Leaky-dielectric electrohydrodynamics (Taylor-Melcher; Saville 1997; SPEC 1-3).
+
+Quasi-static model: charge relaxation (time eps/cond) is taken as instantaneous against
+the flow, so at every step the potential solves
+
+    div(cond grad phi) = 0                      (leaky dielectric, ``mode="leaky"``)
+    div(eps grad phi) = 0, q = 0                (perfect dielectric, ``mode="perfect"``)
+
+with the Laplacian-type operator of :mod:`sphehd.operators` (harmonic inter-particle mean
+of ``cond`` or ``eps``: an arithmetic mean makes the field depend on the interface
+thickness, thesis section 2.2.1), mirror ghosts (Dirichlet potential on electrodes, a
+value that varies linearly along a wall included; Neumann elsewhere; SPEC 3) folded into
+their sources, and the same :func:`sphehd.linalg.solve` as the PPE (CG + AMG, tolerance
+1e-8 by default, SPEC 4).
+
+* Field: E = -grad phi by the Bonet-Lok corrected difference gradient (SPEC 2; never the
+  thesis's symmetric form, Energies eq. 20, which does not vanish for a constant phi on
+  disordered particles). Ghosts: normal component kept and tangential flipped across a
+  Dirichlet wall, the reverse across a Neumann wall (SPEC 3).
+* Free charge: q = div(eps E) (corrected difference divergence); in the perfect mode the
+  model has no free charge and q is reported as computed (round-off level in the bulk).
+* Force: divergence of the Maxwell stress T = eps (E E - 1/2 |E|^2 I) (SPEC 1-2), with T
+  on ghosts made from the ghost fields (for a single mirror T_g = R T_s R),
+  ``electric_force = "stress"``: f_i = sum_j V_j (T_j - T_i) . B_i^-1 grad_i W_ij, exactly
+  SPEC 2's form; it vanishes in a uniform field and telescopes across the interface band
+  to the jump of T.n. ``"balanced"`` (default) writes the same divergence with the pair
+  weight of the pressure force, f_i/rho_i = (1/V_i) sum_j (V_i^2 + V_j^2)/(rho_i + rho_j)
+  (T_j - T_i) . B_i^-1 grad_i W_ij, which is the stress form on uniform volumes and equal
+  densities, and is balanced against the pressure gradient of the projection the way the
+  capillary force is (:mod:`sphehd.physics.surface_tension`). In the continuum both equal
+  q E - 1/2 |E|^2 grad eps (:func:`point_force`; compared in the tests away from the
+  interface).
+
+Time-step bound: no electric relaxation bound applies (charge relaxation is
+instantaneous in this model); the force enters through the body-force bound
+dt <= c_body sqrt(h / max|f_e/rho|) (SPEC 5), evaluated with the last computed force.
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+from .. import operators as ops
+from ..boundaries import ScalarBC
+from ..linalg import LinearSolver, csr_from_arrays
+
+
+@njit(parallel=True, cache=True)
+def maxwell_stress(E_all, eps_all):
+    """T = eps (E E - 1/2 |E|^2 I), shape (n_all, dim, dim)."""
+    m, dim = E_all.shape
+    out = np.empty((m, dim, dim))
+    for i in prange(m):
+        e2 = 0.0
+        for a in range(dim):
+            e2 += E_all[i, a] * E_all[i, a]
+        for a in range(dim):
+            for b in range(dim):
+                out[i, a, b] = eps_all[i] * E_all[i, a] * E_all[i, b]
+            out[i, a, a] -= 0.5 * eps_all[i] * e2
+    return out
+
+
+@njit(parallel=True, cache=True)
+def stress_divergence(ptr, col, dx, r, dwdr, T_all, vol_all, rho_all, n, Linv, balanced):
+    """Acceleration (div T)_i / rho_i, shape (n, dim), in the stress or balanced form
+    (module docstring); Bonet-Lok corrected."""
+    dim = dx.shape[1]
+    out = np.zeros((n, dim))
+    for i in prange(n):
+        vi2 = vol_all[i] * vol_all[i]
+        G = np.zeros((dim, dim, dim))       # G[c, a, b] = sum_j w_ij (T_j - T_i)_ab dW_c
+        for k in range(ptr[i], ptr[i + 1]):
+            j = col[k]
+            if balanced:
+                wgt = (vi2 + vol_all[j] * vol_all[j]) / (vol_all[i] * (rho_all[i] + rho_all[j]))
+            else:
+                wgt = vol_all[j] / rho_all[i]
+            f = wgt * dwdr[k] / r[k]
+            for c in range(dim):
+                fc = f * dx[k, c]
+                for a in range(dim):
+                    for b in range(dim):
+                        G[c, a, b] += fc * (T_all[j, a, b] - T_all[i, a, b])
+        for a in range(dim):
+            s = 0.0
+            for b in range(dim):
+                for c in range(dim):
+                    s += Linv[i, b, c] * G[c, a, b]
+            out[i, a] = s
+    return out
+
+
+def point_force(q, E, eps_grad):
+    """Continuum-equivalent point form q E - 1/2 |E|^2 grad eps (SPEC 1), shape (n, dim)."""
+    return q[:, None] * E - 0.5 * (E**2).sum(axis=1)[:, None] * eps_grad
+
+
+class ElectricField:
+    """The electric stage (SPEC 5 step 3) and the electric force term.
+
+    Parameters
+    ----------
+    bcs : dict side -> ScalarBC
+        Potential conditions; sides not given are Neumann (insulating). At least one
+        Dirichlet side is required (otherwise the field is undefined).
+    mode : "leaky" or "perfect"
+    rtol : float
+        Relative tolerance of the potential solve (default 1e-8, SPEC 4).
+    force : bool
+        Add f_e to the momentum equation (False for field-only cases).
+    """
+    name = "electric"
+
+    def __init__(self, bcs: dict, mode="leaky", rtol=1e-8, force=True, electric_force="balanced",
+                 amg="sa"):
+        if mode not in ("leaky", "perfect"):
+            raise ValueError(f"electric mode {mode!r} not in ('leaky', 'perfect')")
+        if electric_force not in ("balanced", "stress"):
+            raise ValueError(f"electric_force {electric_force!r} not in ('balanced', 'stress')")
+        if not any(bc.kind == "dirichlet" for bc in bcs.values()):
+            raise ValueError("electric field: at least one Dirichlet (electrode) side needed")
+        self.bcs = dict(bcs)
+        self.mode = mode
+        self.force = force
+        self.electric_force = electric_force
+        self.solver = LinearSolver("potential", method="cg", amg=amg, rtol=rtol)
+        self.last_amax = 0.0
+
+    # -- stage 3 ----------------------------------------------------------------------
+    def stage(self, model, ctx):
+        """Solve for phi at the current positions; store phi, E, q and the force in ctx.
+        Returns the solve statistics."""
+        nl = ctx.nl
+        n = nl.n
+        g = ctx.ghosts
+        x = model.particles.x
+        coef = model.prop("cond" if self.mode == "leaky" else "eps")
+        if np.any(coef <= 0):
+            raise ValueError(f"electric field: {'cond' if self.mode == 'leaky' else 'eps'} "
+                             "must be > 0 in every phase")
+        with model.timer("potential_assembly"):
+            psign, poff = g.scalar_map(x, self.bcs)
+            sign_all = np.concatenate([np.ones(n), psign])
+            off_all = np.concatenate([np.zeros(n), poff])
+            data, indices, indptr, extra = ops.assemble_laplacian(
+                nl.ptr, nl.col, nl.r, nl.dwdr, ctx.vol_all, coef[ctx.src_all], ctx.src_all,
+                sign_all, off_all, n)
+            A = csr_from_arrays(data, indices, indptr, n)
+            b = -extra
+        scale = float(np.max(np.abs(poff), initial=0.0)) * float(np.abs(data).max(initial=0.0))
+        phi, info = self.solver.solve(A, b, b_scale=scale * np.sqrt(n))
+        model.timings["potential_amg_setup"] = model.timings.get("potential_amg_setup", 0.0) \
+            + info.setup_s
+        model.timings["potential_solve"] = model.timings.get("potential_solve", 0.0) \
+            + info.solve_s
+        with model.timer("electric_force"):
+            self.fields(model, ctx, phi, (psign, poff))
+        return info
+
+    def fields(self, model, ctx, phi, pmap):
+        """E, q and the electric acceleration from a potential ``phi`` (into ctx)."""
+        nl = ctx.nl
+        n = nl.n
+        g = ctx.ghosts
+        x = model.particles.x
+        phi_all = g.extend(phi, *pmap)
+        gphi = ops.gradient(nl.ptr, nl.col, nl.dx, nl.r, nl.dwdr, phi_all, ctx.vol_all, n,
+                            ctx.Linv, True)
+        E = -gphi
+        gsign, goff = g.gradient_map(x, self.bcs)
+        E_all = g.extend(E, gsign, -goff)
+        eps = model.prop("eps")
+        eps_all = eps[ctx.src_all]
+        q = ops.divergence(nl.ptr, nl.col, nl.dx, nl.r, nl.dwdr,
+                           eps_all[:, None] * E_all, ctx.vol_all, n, ctx.Linv, True)
+        T_all = maxwell_stress(E_all, eps_all)
+        acc = stress_divergence(nl.ptr, nl.col, nl.dx, nl.r, nl.dwdr, T_all, ctx.vol_all,
+                                ctx.rho_all, n, ctx.Linv, self.electric_force == "balanced")
+        ctx.phi = phi
+        ctx.E = E
+        ctx.q = q
+        ctx.f_e = acc * model.particles.rho[:, None]
+        ctx.a_e = acc
+        self.last_amax = float(np.sqrt((acc**2).sum(axis=1)).max(initial=0.0))
+        p = model.particles
+        p.fields["phi"] = phi
+        p.fields["E"] = E
+        p.fields["q"] = q
+        p.fields["f_e"] = ctx.f_e
+
+    # -- momentum term ----------------------------------------------------------------
+    def acceleration(self, model, ctx):
+        if not self.force:
+            return np.zeros_like(model.particles.v)
+        return ctx.a_e
+
+    def max_dt(self, model):
+        if not self.force or self.last_amax <= 0:
+            return np.inf, "electric"
+        return model.numerics.c_body * np.sqrt(model.h / self.last_amax), "electric"
+
+
+def electrodes(dim, axis, v_lo, v_hi, lo, hi, gradient=None):
+    """Potential conditions: electrodes at potential ``v_lo``/``v_hi`` on the low/high
+    sides of ``axis`` (others Neumann)."""
+    a = "xyz"[axis]
+    return {a + "-": ScalarBC("dirichlet", v_lo), a + "+": ScalarBC("dirichlet", v_hi)}

@@ -1,0 +1,161 @@
+"""Electric stage (issue 4): ghost rules, Maxwell-stress force against the point form,
+analytical module, and the fast subset of the EHD validation cases."""
+import numpy as np
+import pytest
+
+from sphehd import analytical as an
+from sphehd.boundaries import Box, ScalarBC
+from sphehd.cases._common import lattice_particles
+from sphehd.materials import Fluid
+from sphehd.model import Model
+from sphehd.params import ConfigError
+from sphehd.physics.electric import ElectricField, maxwell_stress, point_force, \
+    stress_divergence
+from sphehd import operators as ops
+from sphehd.runner import run_case
+
+
+def _model(n=24, jitter=0.0, bcs=None, mode="leaky"):
+    dx = 1.0 / n
+    parts = lattice_particles((0.0, 0.0), (1.0, 1.0), dx, jitter=jitter, seed=3)
+    el = ElectricField(bcs or {"y-": ScalarBC("dirichlet", 0.0), "y+": ScalarBC("dirichlet", 1.0)},
+                       mode=mode, force=False)
+    m = Model(parts, Box((0.0, 0.0), (1.0, 1.0)), dx,
+              [Fluid(rho=1.0, mu=1.0, eps=2.0, cond=3.0)], [el])
+    return m, el
+
+
+@pytest.mark.parametrize("jitter", [0.0, 0.2])
+def test_linear_potential_with_varying_electrode_values_is_exact(jitter):
+    """phi = 0.3 + 0.7 x - 2 y: Dirichlet on all four walls with values that vary along
+    each wall; the solve and the corrected gradient (ghosts included) reproduce it and
+    E = (-0.7, 2) at every particle, also next to the walls and in the corners."""
+    g = (0.7, -2.0)
+    bcs = {s: ScalarBC("dirichlet", 0.3, g) for s in ("x-", "x+", "y-", "y+")}
+    m, el = _model(20, jitter, bcs)
+    x = m.particles.x
+    exact = 0.3 + x @ np.array(g)
+    if jitter == 0:
+        el.stage(m, m.ctx)
+        assert np.allclose(m.ctx.phi, exact, atol=1e-7)
+    else:
+        # the SPH Laplacian is not exact on disordered particles: check the ghost rules
+        # of phi and E (offsets of the varying wall values) with the exact potential
+        el.fields(m, m.ctx, exact, m.ctx.ghosts.scalar_map(x, bcs))
+    assert np.allclose(m.ctx.E, [-0.7, 2.0], atol=1e-5)
+
+
+def test_mixed_walls_uniform_field_has_no_force_and_no_charge():
+    """Electrodes top/bottom, insulating sides: uniform field, zero charge and zero force
+    (the ghost tensor rule at Neumann and Dirichlet walls and corners)."""
+    m, el = _model(24)
+    el.stage(m, m.ctx)
+    # the potential solve stops at relative residual 1e-8
+    assert np.allclose(m.ctx.E, [0.0, -1.0], atol=1e-6)
+    assert np.abs(m.ctx.q).max() < 1e-4
+    assert np.abs(m.ctx.f_e).max() < 1e-4
+
+
+def test_stress_divergence_matches_point_form_in_a_smooth_medium():
+    """With smooth eps(x) and phi(x), div T = q E - 1/2 |E|^2 grad eps away from walls."""
+    m, el = _model(60)
+    ctx = m.ctx
+    nl = ctx.nl
+    xa = ctx.x_all
+    eps_all = 1.0 + 0.5 * np.sin(2 * xa[:, 0]) * np.cos(xa[:, 1])
+    phi_all = np.sin(xa[:, 0]) + xa[:, 1] ** 2
+    n = nl.n
+    E = -ops.gradient(nl.ptr, nl.col, nl.dx, nl.r, nl.dwdr, phi_all, ctx.vol_all, n, ctx.Linv, True)
+    E_all = -np.stack([np.cos(xa[:, 0]), 2 * xa[:, 1]], axis=1)   # exact field on all points
+    q = ops.divergence(nl.ptr, nl.col, nl.dx, nl.r, nl.dwdr, eps_all[:, None] * E_all,
+                       ctx.vol_all, n, ctx.Linv, True)
+    geps = ops.gradient(nl.ptr, nl.col, nl.dx, nl.r, nl.dwdr, eps_all, ctx.vol_all, n, ctx.Linv, True)
+    T = maxwell_stress(E_all, eps_all)
+    rho_all = np.ones(len(xa))
+    f_stress = stress_divergence(nl.ptr, nl.col, nl.dx, nl.r, nl.dwdr, T, ctx.vol_all,
+                                 rho_all, n, ctx.Linv, False)
+    f_bal = stress_divergence(nl.ptr, nl.col, nl.dx, nl.r, nl.dwdr, T, ctx.vol_all,
+                              rho_all, n, ctx.Linv, True)
+    f_point = point_force(q, E_all[:n], geps)
+    x = m.particles.x
+    inner = np.all((x > 0.1) & (x < 0.9), axis=1)
+    scale = np.abs(f_point[inner]).max()
+    assert np.abs(f_stress - f_point)[inner].max() < 2e-3 * scale
+    assert np.abs(f_bal - f_point)[inner].max() < 2e-3 * scale
+    assert np.abs(E - E_all[:n])[inner].max() < 1e-3
+
+
+def test_perfect_mode_uses_permittivity():
+    m, el = _model(20, mode="perfect")
+    el.stage(m, m.ctx)
+    assert np.allclose(m.ctx.E, [0.0, -1.0], atol=1e-6)
+
+
+def test_electric_field_needs_an_electrode():
+    with pytest.raises(ValueError, match="Dirichlet"):
+        ElectricField({"y-": ScalarBC("neumann")})
+
+
+def test_analytical_formulas():
+    assert an.D_2D(0.5, 2.0, 0.3) == pytest.approx(0.3 * 5.5 / 27)
+    vr_in, vt_in = an.circulation_velocity(1.0, 0.3, 2.0)
+    vr_out, vt_out = an.circulation_velocity(1.0 + 1e-12, 0.3, 2.0)
+    assert vr_in == pytest.approx(0.0, abs=1e-9) and vr_out == pytest.approx(0.0, abs=1e-9)
+    assert vt_in == pytest.approx(vt_out, rel=1e-9)
+    # inclusion potential continuous at r = a and uniform field 2 E0/(1 + R) inside
+    th = np.linspace(0, 2 * np.pi, 7)
+    a = 0.7
+    pin = an.inclusion_potential((a - 1e-9) * np.sin(th), (a - 1e-9) * np.cos(th), 1.3, a, 3.0)
+    pout = an.inclusion_potential((a + 1e-9) * np.sin(th), (a + 1e-9) * np.cos(th), 1.3, a, 3.0)
+    assert np.allclose(pin, pout, atol=1e-7)
+    E1, E2 = an.layer_fields(0.5, 0.5, 1.0, 4.0, 1.0)
+    assert (E1, E2) == pytest.approx((1.6, 0.4))
+    assert an.circulation_direction(0.5, 2.0) == "equator_to_pole"
+    assert an.circulation_direction(0.5, 0.05) == "pole_to_equator"
+
+
+def run(case, **kw):
+    res = run_case(case, kw, write=False, quiet=True)
+    assert res["status"] == "ok", res["reason"]
+    return res["metrics"]
+
+
+def test_ehd_layers_40():
+    # measured E_error 1.2e-3 at 50 and 7.2e-4 at 100; q_error 4.1e-3 at 50, 4.6e-3 at 100
+    m = run("ehd_layers", resolution=40)
+    assert m["E_error"] < E_LAYERS_40
+    assert m["q_error"] < Q_LAYERS_40
+
+
+def test_ehd_cylinder_128_R3():
+    # measured 7.47e-3 at 128 (8 per radius)
+    m = run("ehd_cylinder", resolution=128, R_ratio=3.0)
+    assert m["E_inside_error"] < 0.0112
+
+
+def test_ehd_drop_short_run_deforms_the_right_way():
+    """SD1 (R > S) turns prolate with equator-to-pole surface flow, SD4 (R < S) oblate with
+    pole-to-equator flow, within the first seconds at resolution 48 (measured D at t = 6 s:
+    SD1 +1.5e-3 ... SD4 -1.0e-3)."""
+    for preset, sign, circ in (("sd1", 1, "equator_to_pole"), ("sd4", -1, "pole_to_equator")):
+        res = run_case("ehd_drop", dict(preset=preset, resolution=48, t_end=6.0,
+                                        steady_stop=False), write=False, quiet=True)
+        assert res["status"] == "ok", res["reason"]
+        m = res["metrics"]
+        D_last = res["_sim"].series["D"][-1]
+        assert sign * D_last > 5e-4, (preset, D_last)
+        assert m["circulation"] == circ
+        assert abs(m["area_drift"]) < 5e-3
+
+
+def test_ehd_drop_material_input_errors():
+    with pytest.raises(ConfigError, match="R_ratio"):
+        run_case("ehd_drop", {"S": 2.0}, write=False, quiet=True)
+    with pytest.raises(ConfigError, match="not both"):
+        run_case("ehd_drop", {"S": 2.0, "R_ratio": 1.0, "eps_d": 1.0}, write=False, quiet=True)
+    with pytest.raises(ConfigError, match="eps_d"):
+        run_case("ehd_drop", {"preset": "none", "cond_d": 1.0}, write=False, quiet=True)
+
+
+E_LAYERS_40 = 2.2e-3
+Q_LAYERS_40 = 6.5e-3
