@@ -1,11 +1,12 @@
-"""Benchmark: step time of ``taylor_green`` at several sizes, per stage, as JSON.
+"""Benchmark: step time of ``taylor_green`` (and ``laplace``, ``ehd_drop``) at several sizes, per stage, as JSON.
 
     sphehd bench [--sizes 10000,40000,160000] [--steps 5] [--repeats 3] [--json FILE]
-                 [--cases taylor_green,laplace]
+                 [--cases taylor_green,laplace,ehd_drop]
     python -m sphehd.bench
 
 For each size: median wall seconds per step over ``repeats`` timed blocks of ``steps``
-steps after one warm-up step, seconds per stage per step, PPE iterations per step; and
+steps after one warm-up step, seconds per stage per step, Krylov iterations of each
+solve per step; and
 the start-up time (process start to the first completed step) with a cold Numba cache
 (a fresh cache folder) and with a warm one, each measured in a new process.
 Timings use the same numerics as validation runs (SPEC 12).
@@ -42,6 +43,7 @@ def machine():
 BENCH_CASES = {
     "taylor_green": {},
     "laplace": {"rho_d": 100.0},          # two phases, density ratio 10
+    "ehd_drop": {},                       # SD1: potential solve + PPE per step
 }
 
 
@@ -59,7 +61,7 @@ def time_size(n_target, steps, repeats, case="taylor_green"):
         t0 = time.perf_counter()
         for _ in range(steps):
             info = m.step()
-            iters.append(info.solves[0].iterations)
+            iters.append({si.name: si.iterations for si in info.solves})
         wall = (time.perf_counter() - t0) / steps
         per_step.append(wall)
         st = {k: (m.timings[k] - before.get(k, 0.0)) / steps for k in m.timings}
@@ -70,7 +72,9 @@ def time_size(n_target, steps, repeats, case="taylor_green"):
     return {"particles": m.particles.n, "resolution": res, "steps": steps * repeats,
             "wall_s_per_step_median": med, "wall_s_per_step_all": per_step,
             "stage_s_per_step": {k2: round(v, 6) for k2, v in stages[k].items()},
-            "ppe_iterations_median": statistics.median(iters),
+            "ppe_iterations_median": statistics.median(it["ppe"] for it in iters),
+            "iterations_median": {name: statistics.median(it[name] for it in iters)
+                                  for name in iters[0]},
             "particle_steps_per_s": m.particles.n / med}
 
 

@@ -77,11 +77,19 @@ def kernel_dwdr(kind, r, h, dim):
     return c * (-0.75) * t * t
 
 
+@njit(cache=True)
+def _w_array(kind, r, h, dim):
+    out = np.empty(r.size)
+    for i in range(r.size):
+        out[i] = kernel_w(kind, r[i], h, dim)
+    return out
+
+
 def w(r, h, dim=2, kernel="wendland"):
-    """Vectorised W(r, h) for NumPy arrays (tests, plotting)."""
+    """Vectorised W(r, h) for NumPy arrays (tests, plotting, diagnostics)."""
     kind = KERNEL_CODES[kernel]
     r = np.asarray(r, dtype=np.float64)
-    return np.vectorize(lambda x: kernel_w(kind, x, h, dim))(r)
+    return _w_array(kind, np.ascontiguousarray(r.ravel()), float(h), int(dim)).reshape(r.shape)
 
 
 def dwdr(r, h, dim=2, kernel="wendland"):

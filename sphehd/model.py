@@ -111,6 +111,7 @@ class Model:
                 m[sel] = fl.rho / float(np.mean(sumw[sel]))
         self.particles.m = m
         self.particles.rho = m * sumw
+        ctx.rho_all = self.particles.rho[ctx.src_all]     # was computed with unit masses
         self.rho_bar0 = {}
         for k in range(len(self.fluids)):
             sel = self.particles.phase == k

@@ -49,6 +49,8 @@ class Numerics:
                                                  "resolution 48; off)")
     viscous_form: str = param("full", choices=("hu_adams", "full", "full_weighted"),
                               doc="viscous term: div(mu grad v) or div(mu (grad v + grad v^T))")
+    heat_implicit: bool = param(False, doc="backward-Euler heat conduction (no thermal "
+                                           "time-step bound; physics/heat.py)")
     grad_correction: bool = param(True, doc="Bonet-Lok correction of the pressure gradient "
                                             "and of the PPE source divergence")
 

@@ -94,6 +94,23 @@ def snapshot_arrays(model) -> dict:
     return out
 
 
+def write_final_snapshot(path, sim, params: dict):
+    """The particle arrays at the end of a run (``final.npz``, same layout as a snapshot;
+    for a failed run, the last good state)."""
+    m = sim.model
+    atomic_savez(path, time=np.float64(m.time), step=np.int64(m.step_count),
+                 params=np.array(json.dumps(params, default=_jsonable)), **snapshot_arrays(m))
+
+
+def read_snapshot(path) -> dict:
+    with np.load(path) as z:
+        snap = {k: z[k] for k in z.files if k != "params"}
+        snap["params"] = json.loads(str(z["params"])) if "params" in z.files else {}
+    snap["time"] = float(snap["time"])
+    snap["step"] = int(snap["step"])
+    return snap
+
+
 class SnapshotWriter:
     """Writes ``snapshots/snap_NNNNNN.npz`` (time, step, params and every particle array)
     and, with ``vtk=True``, ``vtk/snap_NNNNNN.vtu`` plus the ``run.pvd`` collection with
@@ -163,7 +180,8 @@ class SnapshotWriter:
 def load(run_dir):
     """Everything a notebook needs from a run folder: ``metrics`` (dict), ``series``
     (dict of arrays from series.csv), ``snapshots`` (list of dicts of arrays, in step
-    order, with ``time`` and ``step``)."""
+    order, with ``time`` and ``step``) and ``final`` (the particle arrays at the end of the
+    run, or None)."""
     run_dir = Path(run_dir)
     out = {"metrics": None, "series": {}, "snapshots": []}
     if (run_dir / "metrics.json").exists():
@@ -171,11 +189,11 @@ def load(run_dir):
     if (run_dir / "series.csv").exists():
         out["series"] = read_series_csv(run_dir / "series.csv")
     for f in sorted((run_dir / "snapshots").glob("snap_*.npz")):
-        with np.load(f) as z:
-            snap = {k: z[k] for k in z.files if k != "params"}
-        snap["time"] = float(snap["time"])
-        snap["step"] = int(snap["step"])
+        snap = read_snapshot(f)
+        snap.pop("params")
         out["snapshots"].append(snap)
+    out["final"] = read_snapshot(run_dir / "final.npz") if (run_dir / "final.npz").exists() \
+        else None
     return out
 
 

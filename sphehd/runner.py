@@ -23,7 +23,7 @@ from .errors import SimulationError, SolverError
 from .numerics import NUMERICS_KEYS, Numerics, non_default
 from .config import write_case_file
 from .checkpoint import checkpoint_path, read_meta, restore, write_checkpoint
-from .output import SnapshotWriter, write_json, write_series_csv
+from .output import SnapshotWriter, write_final_snapshot, write_json, write_series_csv
 from .params import ConfigError, as_dict, resolve
 
 
@@ -165,6 +165,12 @@ def _attach(sim, outdir, meta, quiet=True, mod=None, params=None):
             log.info("step %d t %.6g dt %.4g (%s) %s max|v| %.4g", info.step, info.t,
                      info.dt, info.limiter, solves, info.max_speed)
         sim.add_callback(log_step, every_steps=every, name="log")
+
+        def flush_series(s):
+            if s.series:
+                write_series_csv(outdir / "series.csv", s.series)
+        # series.csv is kept current during long runs (atomic rewrite)
+        sim.add_callback(flush_series, every_steps=200, name="series_flush")
         sim.log = log
     sim.want_progress = not quiet and sys.stderr.isatty()
     if meta["snapshot_every"] or meta["snapshot_dt"]:
@@ -256,6 +262,7 @@ def _finish(mod, case, sim, params, numerics, outdir, meta, t0, quiet, write):
     }
     if write:
         write_series_csv(outdir / "series.csv", sim.series)
+        write_final_snapshot(outdir / "final.npz", sim, {"case": case, **as_dict(params)})
         write_json(outdir / "metrics.json", result)
     if not quiet:
         print(summary(result))
@@ -270,12 +277,21 @@ def summary(result) -> str:
              f"t = {result['sim_time']:.6g} s, wall {result['wall_s']:.1f} s"]
     for c in result["tolerances"]:
         val = c["value"]
-        vs = "n/a" if val is None else f"{val:.6g}"
+        vs = "n/a" if val is None else (f"{val:.6g}" if isinstance(val, (int, float))
+                                        else str(val))
         err = "" if c["error"] is None else f" (error {c['error']:.3g})"
         mark = "PASS" if c["passed"] else "FAIL"
-        tol = {"relative": f"rel. tol {c['bound']:g}", "absolute": f"abs. tol {c['bound']:g}",
-               "max": f"must be <= {c['bound']:g}", "interval": f"must be in {c['bound']}",
-               "equals": f"must equal {c['reference']!r}"}[c["kind"]]
+        kind, b = c["kind"], c["bound"]
+        if kind == "relative":
+            tol = f"rel. tol {b:g}"
+        elif kind == "absolute":
+            tol = f"abs. tol {b:g}"
+        elif kind == "max":
+            tol = f"must be <= {b:g}"
+        elif kind == "interval":
+            tol = f"must be in [{b[0]:g}, {b[1]:g}]"
+        else:
+            tol = f"must equal {c['reference']!r}"
         lines.append(f"  {c['metric']:<22} {vs:>12}  reference {c['reference']!r}{err}, "
                      f"{tol} at {c['at']}: {mark}")
     others = [k for k in result["metrics"] if k not in {c["metric"] for c in result["tolerances"]}]

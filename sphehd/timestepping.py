@@ -2,9 +2,9 @@
 
 1. ghosts and neighbours; density and volume from positions (Hu & Adams 2006),
    correction matrices, ghost velocities                       [``prepare``]
-2. (thermal stage: added by a later term)
-3. electric stage: terms with a ``stage(model, ctx)`` method (the potential solve of
-   :mod:`sphehd.physics.electric`), in the order of ``model.terms``
+2-3. field stages: terms with a ``stage(model, ctx)`` method, in the order of
+   ``model.terms`` (heat conduction of :mod:`sphehd.physics.heat` first, then the
+   potential solve of :mod:`sphehd.physics.electric`); ``ctx.dt`` is the step
 4. predictor  v* = v^n + dt sum(active term accelerations)
 5. PPE        div(grad p / rho) = div v* / dt                   [physics.pressure]
 6. corrector  v^(n+1) = v* - dt G(p; 1/rho)
@@ -73,6 +73,8 @@ def projection_step(model, dt: float, limiter: str) -> StepInfo:
     p = model.particles
     ctx = prepare(model)
     model.ctx = ctx
+    ctx.dt = dt
+    ctx.pending = {}      # new values of carried fields, committed when the step succeeds
     solves = []
     # 2-3. field stages (their solves are logged with the PPE's)
     for term in model.terms:
@@ -85,7 +87,8 @@ def projection_step(model, dt: float, limiter: str) -> StepInfo:
     with model.timer("forces"):
         acc = np.zeros_like(p.v)
         for term in model.terms:
-            acc += term.acceleration(model, ctx)
+            if hasattr(term, "acceleration"):
+                acc += term.acceleration(model, ctx)
         v_star = p.v + dt * acc
     # 5. pressure Poisson equation
     with model.timer("assembly"):
@@ -113,16 +116,24 @@ def projection_step(model, dt: float, limiter: str) -> StepInfo:
         if dr is not None:
             v_all = ctx.ghosts.extend(v_new, ctx.vsign, ctx.voff)
             p_all = ctx.ghosts.extend(pres, *pmap_parts)
-            fields = [np.ascontiguousarray(v_all[:, c]) for c in range(p.dim)] + [p_all]
+            carried = {}
+            for term in model.terms:
+                if hasattr(term, "carried_fields"):
+                    carried.update(term.carried_fields(model, ctx))
+            fields = [np.ascontiguousarray(v_all[:, c]) for c in range(p.dim)] + [p_all] \
+                + list(carried.values())
             corrected = shifting.correct_fields(model, ctx, dr, fields)
             v_new = np.stack(corrected[: p.dim], axis=1)
             pres = corrected[p.dim]
+            for name, f in zip(carried, corrected[p.dim + 1:]):
+                ctx.pending[name] = f
             x_new += dr
         model.box.wrap(x_new)
         _check_walls(model, x_new, dt)
         p.x = x_new
         p.v = v_new
         p.p = pres
+        p.fields.update(ctx.pending)
     model.time += dt
     model.step_count += 1
     info_step = StepInfo(step=model.step_count, t=model.time, dt=dt, limiter=limiter,

@@ -8,7 +8,7 @@ import importlib
 
 CASES = ("poiseuille", "couette", "taylor_green", "lid_cavity", "hydrostatic", "laplace",
          "hysing", "bubble_breakup", "ehd_layers", "ehd_cylinder",
-         "ehd_drop")
+         "ehd_drop", "ehd_couette", "marangoni_static", "tc_migration", "ehd_tc")
 
 
 def get_case(name):

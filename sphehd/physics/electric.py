@@ -27,7 +27,10 @@ their sources, and the same :func:`sphehd.linalg.solve` as the PPE (CG + AMG, to
   weight of the pressure force, f_i/rho_i = (1/V_i) sum_j (V_i^2 + V_j^2)/(rho_i + rho_j)
   (T_j - T_i) . B_i^-1 grad_i W_ij, which is the stress form on uniform volumes and equal
   densities, and is balanced against the pressure gradient of the projection the way the
-  capillary force is (:mod:`sphehd.physics.surface_tension`). In the continuum both equal
+  capillary force is (:mod:`sphehd.physics.surface_tension`). Either is applied only in the
+  band of particles whose kernel support sees a change of eps or cond: elsewhere
+  div T = q E vanishes identically (uniform eps/cond, div(cond grad phi) = 0), while its
+  discretisation does not where the field is singular. In the continuum both equal
   q E - 1/2 |E|^2 grad eps (:func:`point_force`; compared in the tests away from the
   interface).
 
@@ -91,6 +94,20 @@ def stress_divergence(ptr, col, dx, r, dwdr, T_all, vol_all, rho_all, n, Linv, b
     return out
 
 
+@njit(parallel=True, cache=True)
+def property_band(ptr, col, a_all, b_all, n):
+    """True for particles with a neighbour whose ``a`` or ``b`` differs from their own
+    (the band where eps or cond varies)."""
+    out = np.zeros(n, dtype=np.bool_)
+    for i in prange(n):
+        for k in range(ptr[i], ptr[i + 1]):
+            j = col[k]
+            if a_all[j] != a_all[i] or b_all[j] != b_all[i]:
+                out[i] = True
+                break
+    return out
+
+
 def point_force(q, E, eps_grad):
     """Continuum-equivalent point form q E - 1/2 |E|^2 grad eps (SPEC 1), shape (n, dim)."""
     return q[:, None] * E - 0.5 * (E**2).sum(axis=1)[:, None] * eps_grad
@@ -109,11 +126,16 @@ class ElectricField:
         Relative tolerance of the potential solve (default 1e-8, SPEC 4).
     force : bool
         Add f_e to the momentum equation (False for field-only cases).
+    corner_value : float or None
+        Potential of the corner ghosts (mirrored across two electrode walls): they take
+        phi_g = 2 corner_value - phi_s instead of the composition of the two walls' rules
+        (SPEC V8: the corners take the 0 V walls' value where a live electrode meets
+        grounded ones).
     """
     name = "electric"
 
     def __init__(self, bcs: dict, mode="leaky", rtol=1e-8, force=True, electric_force="balanced",
-                 amg="sa"):
+                 amg="sa", corner_value=None):
         if mode not in ("leaky", "perfect"):
             raise ValueError(f"electric mode {mode!r} not in ('leaky', 'perfect')")
         if electric_force not in ("balanced", "stress"):
@@ -121,6 +143,7 @@ class ElectricField:
         if not any(bc.kind == "dirichlet" for bc in bcs.values()):
             raise ValueError("electric field: at least one Dirichlet (electrode) side needed")
         self.bcs = dict(bcs)
+        self.corner_value = corner_value
         self.mode = mode
         self.force = force
         self.electric_force = electric_force
@@ -140,7 +163,7 @@ class ElectricField:
             raise ValueError(f"electric field: {'cond' if self.mode == 'leaky' else 'eps'} "
                              "must be > 0 in every phase")
         with model.timer("potential_assembly"):
-            psign, poff = g.scalar_map(x, self.bcs)
+            psign, poff = self.ghost_map(model, ctx)
             sign_all = np.concatenate([np.ones(n), psign])
             off_all = np.concatenate([np.zeros(n), poff])
             data, indices, indptr, extra = ops.assemble_laplacian(
@@ -158,6 +181,29 @@ class ElectricField:
             self.fields(model, ctx, phi, (psign, poff))
         return info
 
+    def _corners(self, ctx):
+        """Ghosts mirrored across two or more Dirichlet walls (when corner_value is set)."""
+        g = ctx.ghosts
+        if self.corner_value is None or g.ng == 0:
+            return None
+        from ..boundaries import HI, LO, AXES
+        count = np.zeros(g.ng, dtype=int)
+        for d in range(g.box.dim):
+            for code, side in ((LO, AXES[d] + "-"), (HI, AXES[d] + "+")):
+                bc = self.bcs.get(side, ScalarBC())
+                if bc.kind == "dirichlet":
+                    count += g.flags[:, d] == code
+        sel = count >= 2
+        return sel if sel.any() else None
+
+    def ghost_map(self, model, ctx):
+        psign, poff = ctx.ghosts.scalar_map(model.particles.x, self.bcs)
+        sel = self._corners(ctx)
+        if sel is not None:
+            psign[sel] = -1.0
+            poff[sel] = 2.0 * self.corner_value
+        return psign, poff
+
     def fields(self, model, ctx, phi, pmap):
         """E, q and the electric acceleration from a potential ``phi`` (into ctx)."""
         nl = ctx.nl
@@ -169,6 +215,10 @@ class ElectricField:
                             ctx.Linv, True)
         E = -gphi
         gsign, goff = g.gradient_map(x, self.bcs)
+        sel = self._corners(ctx)
+        if sel is not None:      # phi_g = 2 c - phi_s(P x) with P the point reflection
+            gsign[sel] = 1.0
+            goff[sel] = 0.0
         E_all = g.extend(E, gsign, -goff)
         eps = model.prop("eps")
         eps_all = eps[ctx.src_all]
@@ -177,6 +227,13 @@ class ElectricField:
         T_all = maxwell_stress(E_all, eps_all)
         acc = stress_divergence(nl.ptr, nl.col, nl.dx, nl.r, nl.dwdr, T_all, ctx.vol_all,
                                 ctx.rho_all, n, ctx.Linv, self.electric_force == "balanced")
+        # where eps and cond are uniform over the kernel support, div T = q E = 0 exactly
+        # (div(cond grad phi) = 0 with eps/cond uniform); the discrete stress divergence
+        # is not, and where the field is singular (an electrode meeting a grounded wall at
+        # a corner, E ~ 1/r) its error drove the fluid at m/s (V8): it is applied only in
+        # the band where eps or cond varies
+        band = property_band(nl.ptr, nl.col, eps_all, model.prop("cond")[ctx.src_all], n)
+        acc[~band] = 0.0
         ctx.phi = phi
         ctx.E = E
         ctx.q = q

@@ -26,7 +26,7 @@ from ..operators import store_corrected
 
 
 @njit(parallel=True, cache=True)
-def csf_balanced(ptr, col, dx, r, dwdr, C_all, kappa_all, rel_all, vol_all, rho_all, gamma,
+def csf_balanced(ptr, col, dx, r, dwdr, C_all, kappa_all, rel_all, vol_all, rho_all, gamma_all,
                  n, Linv):
     dim = dx.shape[1]
     out = np.zeros((n, dim))
@@ -46,7 +46,8 @@ def csf_balanced(ptr, col, dx, r, dwdr, C_all, kappa_all, rel_all, vol_all, rho_
                 kij = kappa_all[j]
             else:
                 continue
-            f = (vi2 + vol_all[j] * vol_all[j]) / (rho_all[i] + rho_all[j]) * gamma * kij \
+            gij = 0.5 * (gamma_all[i] + gamma_all[j])
+            f = (vi2 + vol_all[j] * vol_all[j]) / (rho_all[i] + rho_all[j]) * gij * kij \
                 * dc * dwdr[k] / r[k]
             for a in range(dim):
                 g[a] += f * dx[k, a]
@@ -57,20 +58,37 @@ def csf_balanced(ptr, col, dx, r, dwdr, C_all, kappa_all, rel_all, vol_all, rho_
 
 
 class SurfaceTension:
-    """Normal capillary force with constant surface tension ``gamma`` [N/m]."""
+    """Normal capillary force with surface tension ``gamma`` [N/m], or
+    gamma(T) = gamma + gamma_T (T - T0) (Eotvos rule, SPEC 1) when ``gamma_T`` is given and
+    the particles carry T (the pair value gamma_ij is the mean of the two particles')."""
     name = "surface_tension"
 
-    def __init__(self, gamma):
+    def __init__(self, gamma, gamma_T=0.0, T0=0.0):
         self.gamma = float(gamma)
+        self.gamma_T = float(gamma_T)
+        self.T0 = float(T0)
+
+    def gamma_of(self, model, ctx=None):
+        """Per-particle surface tension (extended to ghosts when ``ctx`` is given)."""
+        n = model.particles.n
+        if self.gamma_T == 0.0:
+            g = np.full(n, self.gamma)
+        else:
+            T = ctx.pending.get("T", model.particles.fields["T"]) \
+                if ctx is not None and hasattr(ctx, "pending") else model.particles.fields["T"]
+            g = self.gamma + self.gamma_T * (T - self.T0)
+        return g[ctx.src_all] if ctx is not None else g
 
     def acceleration(self, model, ctx):
         nl = ctx.nl
         return csf_balanced(nl.ptr, nl.col, nl.dx, nl.r, nl.dwdr, ctx.C_all, ctx.kappa_all,
-                            ctx.rel_all, ctx.vol_all, ctx.rho_all, self.gamma, nl.n, ctx.Linv)
+                            ctx.rel_all, ctx.vol_all, ctx.rho_all, self.gamma_of(model, ctx),
+                            nl.n, ctx.Linv)
 
     def max_dt(self, model):
-        if self.gamma <= 0:
+        gmax = self.gamma if self.gamma_T == 0.0 else float(np.max(self.gamma_of(model)))
+        if gmax <= 0:
             return np.inf, "capillary"
         rho_mean = float(np.mean([f.rho for f in model.fluids]))
         return model.numerics.c_cap * np.sqrt(rho_mean * model.dx**3 /
-                                              (2 * np.pi * self.gamma)), "capillary"
+                                              (2 * np.pi * gmax)), "capillary"

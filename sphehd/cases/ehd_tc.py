@@ -1,0 +1,159 @@
+"""Coupled EHD-thermocapillary drop (SPEC V8; Energies 2022 Table 5, Fig. 9).
+
+Setup: square box L = 0.04 m, drop R = 0.005 m at the centre; rho_d 250, mu_d 0.12,
+rho_b 500, mu_b 0.24; k and cp of V7 (the thesis does not state them); gamma =
+0.05 + gamma_T (T - 290) with gamma_T = -0.002 (SPEC V8 says why 0.05); T = 300 K on the
+top wall, 290 K on the bottom one, insulated sides, T = 290 K everywhere at t = 0;
+free-slip sides, no-slip top and bottom; potential 0.04 V on the top wall (``field =
+"vertical"``) or on the right wall (``"horizontal"``), 0 V on the other three, the corner
+ghosts taking the 0 V walls' value. Cases (``case``; eps_b, cond_b, eps_d, cond_d):
+1 (vertical; 1, 50, 0.5, 150), 2 (horizontal; same), 3 (vertical; 0.5, 150, 1, 50).
+Terms in SPEC 5's order: heat, potential/field/force, viscosity, capillary (gamma(T)),
+Marangoni. Reference length: the box side (``resolution``; the thesis used 120).
+
+No reference solution exists: the thesis reports case 1 prolate, case 2 elongated along
+the horizontal field, case 3 oblate toward break-up, and the drop moving toward the cold
+wall (pure thermocapillary migration goes toward the hot wall: SPEC 9). Metrics:
+``D_field`` (signed D from second moments, > 0 elongated along the field; SPEC 7) at the end
+and at t = 1, 2, 3 s (``D_t1`` ...), ``shape`` ("prolate"/"oblate" along the field),
+``displacement_y`` (centroid motion / R; > 0 toward the hot top wall), ``direction``,
+``area_drift``; series of D, centroid and mean velocity in series.csv. Interface shapes:
+run with ``--snapshot-dt 1``.
+
+Tolerances:
+
+{TOLERANCES}
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import diagnostics as dg
+from ..boundaries import Box, ScalarBC, VelocityBC
+from ..materials import Fluid
+from ..model import FieldBCs, Model
+from ..params import ConfigError, param
+from ..physics import Viscosity
+from ..physics.electric import ElectricField
+from ..physics.heat import HeatConduction
+from ..physics.interface import InterfaceGeometry
+from ..physics.marangoni import Marangoni
+from ..physics.surface_tension import SurfaceTension
+from ..simulation import Simulation
+from ..state import Particles
+from ._common import Tolerance, ring_lattice, tolerance_table_doc
+
+NAME = "ehd_tc"
+REFERENCE_LENGTH = "box side L"
+TIME_DEPENDENT = True
+
+CASES = {1: ("vertical", 1.0, 50.0, 0.5, 150.0),
+         2: ("horizontal", 1.0, 50.0, 0.5, 150.0),
+         3: ("vertical", 0.5, 150.0, 1.0, 50.0)}
+
+
+@dataclass(frozen=True)
+class Params:
+    case: int = param(1, low=1, high=3, doc="thesis case 1, 2 or 3")
+    resolution: int = param(120, low=16, high=4000, doc="particles across the box side")
+    t_end: float = param(4.0, unit="s", low=0.0, low_open=True, doc="end time")
+    L: float = param(0.04, unit="m", low=0.0, low_open=True, doc="box side")
+    R_drop: float = param(0.005, unit="m", low=0.0, low_open=True, doc="drop radius")
+    phi_electrode: float = param(0.04, unit="V", doc="potential of the live electrode")
+    T_top: float = param(300.0, unit="K", doc="top wall temperature")
+    T_bottom: float = param(290.0, unit="K", doc="bottom wall temperature (and initial T)")
+    gamma0: float = param(0.05, unit="N/m", low=0.0, low_open=True, doc="gamma at T0 = 290 K")
+    gamma_T: float = param(-0.002, unit="N/(m K)", doc="d gamma / dT")
+
+    def validate(self):
+        if self.resolution * self.R_drop / self.L < 4:
+            raise ConfigError("parameter 'resolution': the drop radius must span at least 4 "
+                              f"particles (R/dx = {self.resolution * self.R_drop / self.L:.3g})")
+        if 2 * self.R_drop >= self.L:
+            raise ConfigError(f"parameter 'R_drop' = {self.R_drop!r}: the drop must fit in the "
+                              f"box (R_drop < L/2 = {self.L / 2!r})")
+        gmin = self.gamma0 + self.gamma_T * (max(self.T_top, self.T_bottom) - 290.0)
+        if gmin <= 0:
+            raise ConfigError(f"gamma0 = {self.gamma0!r}, gamma_T = {self.gamma_T!r}: surface "
+                              f"tension would reach {gmin:.3g} N/m at the hot wall; it must "
+                              "stay > 0")
+
+
+def tolerances(p: Params):
+    return [Tolerance("t_reached", p.t_end, "interval", (p.t_end, float("inf")),
+                      "any t_end (runs stably to the end)")]
+
+
+TOLERANCES = tolerances(Params())
+__doc__ = __doc__.format(TOLERANCES=tolerance_table_doc(TOLERANCES))
+
+
+def build(p: Params, numerics=None) -> Simulation:
+    from ..numerics import Numerics
+    numerics = numerics or Numerics()
+    field, eps_b, cond_b, eps_d, cond_d = CASES[p.case]
+    L = p.L
+    dx = L / p.resolution
+    c = np.array([L / 2, L / 2])
+    x = ring_lattice((0.0, 0.0), (L, L), dx, c, p.R_drop + 4 * dx, r_interface=p.R_drop)
+    parts = Particles(x=x, v=np.zeros_like(x), m=np.ones(len(x)),
+                      phase=(np.linalg.norm(x - c, axis=1) < p.R_drop).astype(np.int32),
+                      id=np.arange(len(x)))
+    parts.fields["T"] = np.full(len(x), p.T_bottom)
+    fluids = [Fluid(rho=500.0, mu=0.24, k=2.4e-6, cp=1e-4, eps=eps_b, cond=cond_b),
+              Fluid(rho=250.0, mu=0.12, k=1.2e-6, cp=5e-5, eps=eps_d, cond=cond_d)]
+    heat = HeatConduction({"y-": ScalarBC("dirichlet", p.T_bottom),
+                           "y+": ScalarBC("dirichlet", p.T_top)},
+                          implicit=numerics.heat_implicit)
+    live = "y+" if field == "vertical" else "x+"
+    pbc = {s: ScalarBC("dirichlet", p.phi_electrode if s == live else 0.0)
+           for s in ("x-", "x+", "y-", "y+")}
+    el = ElectricField(pbc, corner_value=0.0)
+    st = SurfaceTension(p.gamma0, p.gamma_T, 290.0)
+    mar = Marangoni(p.gamma_T, heat)
+    bcs = FieldBCs(velocity={"x-": VelocityBC("free_slip"), "x+": VelocityBC("free_slip"),
+                             "y-": VelocityBC("no_slip"), "y+": VelocityBC("no_slip")})
+    model = Model(parts, Box((0.0, 0.0), (L, L)), dx, fluids,
+                  [heat, el, Viscosity(), st, mar], bcs=bcs, numerics=numerics,
+                  geometry=InterfaceGeometry())
+    sim = Simulation(model, p.t_end)
+    sim.params = p
+    sim.center = c
+    sim.area0 = dg.area(model)
+    axis = 1 if field == "vertical" else 0
+
+    def rec(s):
+        m = s.model
+        D, ang = dg.deformation_moments(m, axis=axis)
+        cen = dg.centroid(m)
+        U = dg.mean_velocity(m)
+        s.record(t=m.time, D_field=D, centroid_x=cen[0], centroid_y=cen[1], U_x=U[0],
+                 U_y=U[1], area_drift=dg.area(m) / s.area0 - 1.0, max_speed=dg.max_speed(m),
+                 T_drop=float(np.mean(m.particles.fields["T"][m.particles.phase == 1])))
+    sim.add_callback(rec, every_time=min(0.02, p.t_end / 50), name="series")
+    return sim
+
+
+def reference(p: Params) -> dict:
+    return {"thesis_shape": {1: "prolate", 2: "prolate (along the horizontal field)",
+                             3: "oblate, toward break-up"}[p.case],
+            "thesis_direction": "toward_cold", "t_reached": p.t_end}
+
+
+def measure(sim) -> dict:
+    p = sim.params
+    s = sim.series_arrays()
+    out = {"t_reached": float(s["t"][-1]), "D_field": float(s["D_field"][-1]),
+           "area_drift": float(s["area_drift"][-1])}
+    for tk in (1.0, 2.0, 3.0):
+        if s["t"][-1] >= tk - 1e-9:
+            out[f"D_t{int(tk)}"] = float(np.interp(tk, s["t"], s["D_field"]))
+    out["shape"] = "prolate" if out["D_field"] > 0 else "oblate"
+    dy = (s["centroid_y"][-1] - sim.center[1]) / p.R_drop
+    out["displacement_y"] = float(dy)
+    out["displacement_x"] = float((s["centroid_x"][-1] - sim.center[0]) / p.R_drop)
+    out["direction"] = "toward_hot" if dy > 0 else "toward_cold"
+    out["fragments"] = dg.count_fragments(sim.model)
+    return out

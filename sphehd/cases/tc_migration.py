@@ -1,0 +1,164 @@
+"""Thermocapillary migration of a drop (SPEC V7; Ma & Bothe 2011 setup; Energies 2022 Fig. 4).
+
+Setup: box [-B a/2, B a/2]^2 with B = ``box_over_a`` (4), a = 1.44 mm, drop of radius a at
+the centre; bulk rho 500, mu 0.024, k 2.4e-6, cp 1e-4; drop rho 250, mu 0.012, k 1.2e-6,
+cp 5e-5; gamma = 0.01 - 0.002 (T - 290) N/m; T Dirichlet on the bottom and top walls with
+the gradient 200 K/m and 290.576 K at the drop centre (290 and 291.152 K for B = 4), the
+same linear profile as initial condition, insulated free-slip sides, no-slip top and
+bottom, no gravity, t to ``t_end`` (2 t_r). U_r = -gamma_T |grad T| a / mu_b = 0.024 m/s,
+t_r = a / U_r = 0.06 s, Re = Ma = 0.72. Reference length: the box side (``resolution``
+particles across it; a/dx = resolution / B).
+
+Terms: heat conduction (explicit, or implicit with ``heat_implicit = true``), viscosity,
+normal capillary force with gamma(T), Marangoni force; SPEC 5's order.
+
+Metrics: ``U_plateau`` = mean of U/U_r over t/t_r in [0.9, 1.9] (U the drop's
+volume-weighted mean vertical velocity), ``U_max`` and ``t_max`` (/t_r), ``direction``
+("toward_hot" when the drop moves up, to the hot wall), ``area_drift``,
+``net_force_resting`` = |sum of the capillary + Marangoni force on the resting drop at
+t = 0| / (|gamma_T dT/dy| 2 pi a) (it must vanish: SPEC V7), and the U/U_r(t/t_r) series.
+
+Tolerances:
+
+{TOLERANCES}
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import analytical as an
+from .. import diagnostics as dg
+from ..boundaries import Box, ScalarBC, VelocityBC
+from ..materials import Fluid
+from ..model import FieldBCs, Model
+from ..params import ConfigError, param
+from ..physics import Viscosity
+from ..physics.heat import HeatConduction
+from ..physics.interface import InterfaceGeometry
+from ..physics.marangoni import Marangoni
+from ..physics.surface_tension import SurfaceTension
+from ..simulation import Simulation
+from ..state import Particles
+from ._common import Tolerance, ring_lattice, tolerance_table_doc
+
+NAME = "tc_migration"
+REFERENCE_LENGTH = "box side"
+TIME_DEPENDENT = True
+
+
+@dataclass(frozen=True)
+class Params:
+    box_over_a: float = param(4.0, low=2.5, high=50.0, doc="box side over drop radius")
+    resolution: int = param(64, low=10, high=4000, doc="particles across the box side")
+    a: float = param(1.44e-3, unit="m", low=0.0, low_open=True, doc="drop radius")
+    gradT: float = param(200.0, unit="K/m", low=0.0, low_open=True, doc="temperature gradient")
+    T_center: float = param(290.576, unit="K", doc="temperature at the drop centre")
+    gamma0: float = param(0.01, unit="N/m", low=0.0, low_open=True, doc="gamma at T0")
+    gamma_T: float = param(-0.002, unit="N/(m K)", doc="d gamma / dT")
+    T0: float = param(290.0, unit="K", doc="reference temperature of gamma")
+    t_end: float = param(0.12, unit="s", low=0.0, low_open=True, doc="end time (2 t_r)")
+
+    def validate(self):
+        if self.resolution / self.box_over_a < 4:
+            raise ConfigError("parameter 'resolution': the drop radius must span at least 4 "
+                              f"particles (resolution / box_over_a = "
+                              f"{self.resolution / self.box_over_a:.3g})")
+
+
+BULK = Fluid(rho=500.0, mu=0.024, k=2.4e-6, cp=1e-4)
+DROP = Fluid(rho=250.0, mu=0.012, k=1.2e-6, cp=5e-5)
+
+TOLERANCES = [
+    Tolerance("U_plateau", 0.145, "interval", (0.135, 0.155),
+              "finest resolution run (references 0.140-0.150, SPEC V7)"),
+    Tolerance("direction", "toward_hot", "equals", None, "all"),
+    Tolerance("net_force_resting", 0.0, "max", 0.005, "all"),
+]
+__doc__ = __doc__.format(TOLERANCES=tolerance_table_doc(TOLERANCES))
+
+
+def scales(p: Params):
+    U_r = -p.gamma_T * p.gradT * p.a / BULK.mu
+    return U_r, p.a / U_r
+
+
+def dimensionless(p: Params) -> dict:
+    U_r, t_r = scales(p)
+    return {"U_r": U_r, "t_r": t_r, "Re": BULK.rho * U_r * p.a / BULK.mu,
+            "Ma": U_r * p.a / (BULK.k / (BULK.rho * BULK.cp)),
+            "U_over_Ur_unbounded_2d": an.tc_migration_2d(DROP.mu / BULK.mu, DROP.k / BULK.k)}
+
+
+def build(p: Params, numerics=None) -> Simulation:
+    from ..numerics import Numerics
+    numerics = numerics or Numerics()
+    Lb = p.box_over_a * p.a
+    dx = Lb / p.resolution
+    lo, hi = (-Lb / 2, -Lb / 2), (Lb / 2, Lb / 2)
+    c = np.zeros(2)
+    x = ring_lattice(lo, hi, dx, c, p.a + 4 * dx, r_interface=p.a)
+    parts = Particles(x=x, v=np.zeros_like(x), m=np.ones(len(x)),
+                      phase=(np.linalg.norm(x, axis=1) < p.a).astype(np.int32),
+                      id=np.arange(len(x)))
+    parts.fields["T"] = p.T_center + p.gradT * x[:, 1]
+    heat = HeatConduction({"y-": ScalarBC("dirichlet", p.T_center - p.gradT * Lb / 2),
+                           "y+": ScalarBC("dirichlet", p.T_center + p.gradT * Lb / 2)},
+                          implicit=numerics.heat_implicit)
+    st = SurfaceTension(p.gamma0, p.gamma_T, p.T0)
+    mar = Marangoni(p.gamma_T, heat)
+    bcs = FieldBCs(velocity={"x-": VelocityBC("free_slip"), "x+": VelocityBC("free_slip"),
+                             "y-": VelocityBC("no_slip"), "y+": VelocityBC("no_slip")})
+    model = Model(parts, Box(lo, hi), dx, [BULK, DROP], [heat, Viscosity(), st, mar],
+                  bcs=bcs, numerics=numerics, geometry=InterfaceGeometry())
+    U_r, t_r = scales(p)
+    sim = Simulation(model, p.t_end)
+    sim.params = p
+    sim.area0 = dg.area(model)
+    sim.net_force_resting = resting_force(model, st, mar, p)
+
+    def rec(s):
+        m = s.model
+        U = dg.mean_velocity(m)
+        cen = dg.centroid(m)
+        s.record(t=m.time, t_over_tr=m.time / t_r, U_over_Ur=U[1] / U_r,
+                 centroid_y=cen[1], area_drift=dg.area(m) / s.area0 - 1.0,
+                 max_speed=dg.max_speed(m))
+    sim.add_callback(rec, every_time=0.01 * t_r, name="series")
+    return sim
+
+
+def resting_force(model, st, mar, p):
+    """|net capillary + Marangoni force| on the resting drop in the initial linear T field,
+    over |gamma_T dT/dy| 2 pi a (volumes scaled to tile the box, as marangoni_static)."""
+    ctx = model.ctx
+    ctx.pending = {}
+    rho = model.particles.rho[:, None]
+    f = st.acceleration(model, ctx) * rho + mar.force(model, ctx)
+    V = model.particles.vol
+    area = float(np.prod(model.box.length))
+    F = (f * V[:, None]).sum(axis=0) * area / V.sum()
+    return float(np.linalg.norm(F) / (abs(p.gamma_T * p.gradT) * 2 * np.pi * p.a))
+
+
+def reference(p: Params) -> dict:
+    d = dimensionless(p)
+    return {"U_plateau": 0.145, "U_plateau_range": "0.140-0.150 (SPEC V7)",
+            "direction": "toward_hot", "net_force_resting": 0.0,
+            "U_over_Ur_unbounded_2d": d["U_over_Ur_unbounded_2d"]}
+
+
+def measure(sim) -> dict:
+    s = sim.series_arrays()
+    tt, U = s["t_over_tr"], s["U_over_Ur"]
+    win = (tt >= 0.9) & (tt <= 1.9)
+    k = int(np.argmax(U))
+    out = {"U_plateau": float(np.mean(U[win])) if win.any() else float("nan"),
+           "U_max": float(U[k]), "t_max": float(tt[k]),
+           "direction": "toward_hot" if (U[win].mean() if win.any() else U[-1]) > 0
+           else "toward_cold",
+           "area_drift": float(s["area_drift"][-1]),
+           "net_force_resting": sim.net_force_resting,
+           "t_over_tr_reached": float(tt[-1])}
+    return out

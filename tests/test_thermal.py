@@ -1,0 +1,99 @@
+"""Heat conduction (explicit and implicit), Marangoni force, thermocapillary cases (issue 5)."""
+import numpy as np
+import pytest
+
+from sphehd.boundaries import Box, ScalarBC
+from sphehd.cases._common import lattice_particles
+from sphehd.materials import Fluid
+from sphehd.model import Model
+from sphehd.physics.heat import HeatConduction
+from sphehd.runner import run_case
+from sphehd.timestepping import prepare
+
+
+def _conduct(implicit, n=24, steps=40, layered=False):
+    dx = 1.0 / n
+    parts = lattice_particles((0.0, 0.0), (1.0, 1.0), dx)
+    y = parts.x[:, 1]
+    if layered:
+        parts.phase[:] = (y > 0.5).astype(np.int32)
+        parts.fields["T"] = np.zeros(parts.n)
+    else:
+        parts.fields["T"] = np.sin(np.pi * y)
+    heat = HeatConduction({"y-": ScalarBC("dirichlet", 0.0),
+                           "y+": ScalarBC("dirichlet", 1.0 if layered else 0.0)},
+                          implicit=implicit)
+    fluids = [Fluid(rho=1.0, mu=1.0, k=1.0, cp=1.0), Fluid(rho=1.0, mu=1.0, k=3.0, cp=1.0)]
+    m = Model(parts, Box((0.0, 0.0), (1.0, 1.0)), dx, fluids, [heat])
+    dt_exp = heat.max_dt(m)[0] if not implicit else None
+    dt = dt_exp if dt_exp else 0.002
+    if layered:
+        dt = 0.02 if implicit else dt
+    t = 0.0
+    for _ in range(steps):
+        ctx = prepare(m)
+        ctx.dt = dt
+        ctx.pending = {}
+        heat.stage(m, ctx)
+        parts.fields["T"] = ctx.pending["T"]
+        t += dt
+    return m, t
+
+
+@pytest.mark.parametrize("implicit", [False, True])
+def test_sine_mode_decays_at_the_diffusion_rate(implicit):
+    """T = sin(pi y) between T = 0 walls decays like exp(-pi^2 t) (alpha = 1)."""
+    m, t = _conduct(implicit)
+    T = m.particles.fields["T"]
+    y = m.particles.x[:, 1]
+    amp = float(np.dot(T, np.sin(np.pi * y)) / np.dot(np.sin(np.pi * y), np.sin(np.pi * y)))
+    rate = -np.log(amp) / t
+    # explicit: measured rate error 0.1 % at 24 particles; backward Euler adds its
+    # first-order time error (dt = 0.002, pi^2 dt / 2 = 1 %)
+    assert abs(rate / np.pi**2 - 1) < (0.003 if not implicit else 0.015), rate / np.pi**2
+
+
+def test_two_layers_reach_the_series_conduction_profile():
+    """Steady conduction through k = 1 | 3 layers: the flux is continuous across the
+    interface (harmonic means), so the gradients are 1.5 and 0.5."""
+    m, t = _conduct(True, n=20, steps=150, layered=True)
+    T = m.particles.fields["T"]
+    y = m.particles.x[:, 1]
+    exact = np.where(y < 0.5, 1.5 * y, 0.75 + 0.5 * (y - 0.5))
+    assert np.abs(T - exact).max() < 0.02
+
+
+def run(case, **kw):
+    res = run_case(case, kw, write=False, quiet=True)
+    assert res["status"] == "ok", res["reason"]
+    return res["metrics"]
+
+
+def test_marangoni_static_fast():
+    # lattice aligned with the interface: exact; jittered by 8 % of dx: 1.1e-3 measured
+    assert run("marangoni_static", resolution=32, jitter=0.0)["rel_error"] < 1e-10
+    m = run("marangoni_static", resolution=32, jitter=0.08)
+    assert m["rel_error"] < 0.0017
+    assert m["force_direction"] == "toward_cold"          # grad_s gamma points to the cold side
+    assert abs(m["normal_force_per_length"]) < 1e-3 * m["force_per_length"]
+
+
+def test_tc_migration_short_run_moves_toward_the_hot_wall():
+    m = run("tc_migration", resolution=32, t_end=0.012)
+    # the drop starts toward the hot wall at once (U/U_r 0.13 at t = 0.2 t_r measured)
+    assert m["direction"] == "toward_hot"
+    assert m["net_force_resting"] < NET_FORCE_32
+
+
+def test_ehd_tc_runs_and_carries_all_fields(tmp_path):
+    res = run_case("ehd_tc", {"resolution": 32, "t_end": 0.01}, out=tmp_path / "r",
+                   quiet=True, snapshot_every=10)
+    assert res["status"] == "ok", res["reason"]
+    import sphehd
+    snap = sphehd.load(tmp_path / "r")["final"]
+    for k in ("T", "phi", "E", "q", "f_e"):
+        assert k in snap, k
+    assert np.all(np.isfinite(snap["T"])) and snap["T"].max() <= 300.0 + 1e-9
+
+
+NET_FORCE_32 = 0.0106     # measured 7.05e-3 at 32 (2.9e-3 at 48, 1.5e-3 at 64)
