@@ -1,13 +1,16 @@
-"""A leaky-dielectric drop in a uniform electric field (SPEC V3): deformation D(t) against
-the Basilisk reference and 2D small-deformation theory, and the final shape with streamlines.
+"""A drop in an electric field and a temperature gradient (SPEC V8, case ``ehd_tc``): the
+leaky-dielectric stresses deform it while the Marangoni stresses from the heated top wall
+pull it along; or (``--case ehd_drop``) the isothermal SD1-SD5 drops of SPEC V3 against
+the Basilisk reference and 2D small-deformation theory.
 
-    python examples/droplet_ehd.py                      # SD1, resolution 80 (about 2 minutes)
-    python examples/droplet_ehd.py --preset sd4 --resolution 120
-    python examples/droplet_ehd.py --runs runs/sd1-120 runs/sd1-240 --out sd1.png
+    python examples/droplet_ehd.py                      # V8 case 1 at 40 x 40, t = 2 s (a few minutes)
+    python examples/droplet_ehd.py --tc-case 3 --resolution 60 --t-end 4
+    python examples/droplet_ehd.py --case ehd_drop --preset sd4 --resolution 120
+    python examples/droplet_ehd.py --case ehd_drop --runs runs/sd1-120 --out sd1.png
 
 Writes the run folder (metrics.json, series.csv, final.npz, run.log; snapshots and
-ParaView files with --snapshot-dt) and a PNG. ``--runs`` plots existing run folders of
-``sphehd run ehd_drop`` instead of running.
+ParaView files with --snapshot-dt) and a PNG. ``--runs`` plots existing run folders
+instead of running.
 """
 import argparse
 from pathlib import Path
@@ -27,9 +30,14 @@ REF = Path(__file__).resolve().parents[2] / "shared" / "reference"
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--case", default="ehd_tc", choices=["ehd_tc", "ehd_drop"])
+    ap.add_argument("--tc-case", type=int, default=1, choices=[1, 2, 3],
+                    help="ehd_tc: thesis case (1 vertical field, 2 horizontal, 3 vertical)")
     ap.add_argument("--preset", default="sd1", choices=["sd1", "sd2", "sd3", "sd4", "sd5"])
-    ap.add_argument("--resolution", type=int, default=80)
-    ap.add_argument("--t-end", type=float, default=150.0)
+    ap.add_argument("--resolution", type=int, default=None,
+                    help="particles across the box (default 40 for ehd_tc, 80 for ehd_drop)")
+    ap.add_argument("--t-end", type=float, default=None,
+                    help="end time in s (default 2 for ehd_tc, 150 for ehd_drop)")
     ap.add_argument("--E0", type=float, default=1.0)
     ap.add_argument("--snapshot-dt", type=float, default=0.0)
     ap.add_argument("--runs", nargs="*", default=None)
@@ -38,11 +46,14 @@ def main():
     ap.add_argument("--out", default=None, help="figure file (default RUN/droplet_ehd.png)")
     args = ap.parse_args()
     runs = args.runs
+    if args.case == "ehd_tc":
+        return coupled(args)
     if not runs:
-        out = Path("runs") / f"droplet_ehd-{args.preset}-{args.resolution}"
-        run_case("ehd_drop", {"preset": args.preset, "resolution": args.resolution,
-                              "t_end": args.t_end, "E0": args.E0}, out=out, overwrite=True,
-                 snapshot_dt=args.snapshot_dt)
+        res = args.resolution or 80
+        out = Path("runs") / f"droplet_ehd-{args.preset}-{res}"
+        run_case("ehd_drop", {"preset": args.preset, "resolution": res,
+                              "t_end": args.t_end or 150.0, "E0": args.E0}, out=out,
+                 overwrite=True, snapshot_dt=args.snapshot_dt)
         runs = [out]
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4.2))
     met0 = sphehd.load(runs[0])["metrics"]
@@ -77,6 +88,39 @@ def main():
     a2.set_ylim(win[0][1], win[1][1])
     a2.set_aspect("equal")
     a2.set_title(f"t = {final['time']:.0f} s (field vertical)")
+    fig.tight_layout()
+    out = Path(args.out) if args.out else Path(runs[-1]) / "droplet_ehd.png"
+    fig.savefig(out, dpi=110)
+    print(f"figure: {out}")
+
+
+def coupled(args):
+    runs = args.runs
+    if not runs:
+        res = args.resolution or 40
+        out = Path("runs") / f"droplet_ehd-tc{args.tc_case}-{res}"
+        run_case("ehd_tc", {"case": args.tc_case, "resolution": res,
+                            "t_end": args.t_end or 2.0}, out=out, overwrite=True,
+                 snapshot_dt=args.snapshot_dt)
+        runs = [out]
+    run = sphehd.load(runs[-1])
+    s, met, final = run["series"], run["metrics"], run["final"]
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4.2))
+    a1.plot(s["t"], s["D_field"], label="D along the field")
+    R = met["params"]["R_drop"]
+    L = met["params"]["L"]
+    a1.plot(s["t"], (s["centroid_y"] - L / 2) / R, label="centroid rise / R (hot wall up)")
+    a1.set_xlabel("t [s]")
+    a1.legend(fontsize=8)
+    a1.set_title(f"V8 case {met['params']['case']}: status {met['status']}")
+    plotting.plot_particles(a2, final, "T", cmap="coolwarm")
+    c = np.mean(final["x"][final["phase"] == 1], axis=0)
+    win = (c - 2.5 * R, c + 2.5 * R)
+    plotting.plot_streamlines(a2, final, window=win, density=0.8)
+    plotting.plot_interface(a2, final, window=win, colors="k", linewidths=1.5)
+    a2.set_xlim(win[0][0], win[1][0])
+    a2.set_ylim(win[0][1], win[1][1])
+    a2.set_title(f"T [K], interface and streamlines at t = {final['time']:.2f} s")
     fig.tight_layout()
     out = Path(args.out) if args.out else Path(runs[-1]) / "droplet_ehd.png"
     fig.savefig(out, dpi=110)

@@ -49,6 +49,10 @@ class Numerics:
                                                  "resolution 48; off)")
     viscous_form: str = param("full", choices=("hu_adams", "full", "full_weighted"),
                               doc="viscous term: div(mu grad v) or div(mu (grad v + grad v^T))")
+    electric_force: str = param("balanced", choices=("balanced", "stress"),
+                                doc="Maxwell-stress divergence form (physics/electric.py)")
+    potential_rtol: float = param(1e-8, low=1e-14, high=1e-2,
+                                  doc="potential solve relative tolerance (SPEC 4)")
     heat_implicit: bool = param(False, doc="backward-Euler heat conduction (no thermal "
                                            "time-step bound; physics/heat.py)")
     grad_correction: bool = param(True, doc="Bonet-Lok correction of the pressure gradient "

@@ -136,14 +136,15 @@ def test_ehd_cylinder_128_R3():
 def test_ehd_drop_short_run_deforms_the_right_way():
     """SD1 (R > S) turns prolate with equator-to-pole surface flow, SD4 (R < S) oblate with
     pole-to-equator flow, within the first seconds at resolution 48 (measured D at t = 6 s:
-    SD1 +1.5e-3 ... SD4 -1.0e-3)."""
-    for preset, sign, circ in (("sd1", 1, "equator_to_pole"), ("sd4", -1, "pole_to_equator")):
+    SD1 +9.2e-3, SD4 -7.8e-4)."""
+    for preset, sign, bound, circ in (("sd1", 1, 6e-3, "equator_to_pole"),
+                                      ("sd4", -1, 5e-4, "pole_to_equator")):
         res = run_case("ehd_drop", dict(preset=preset, resolution=48, t_end=6.0,
                                         steady_stop=False), write=False, quiet=True)
         assert res["status"] == "ok", res["reason"]
         m = res["metrics"]
         D_last = res["_sim"].series["D"][-1]
-        assert sign * D_last > 5e-4, (preset, D_last)
+        assert sign * D_last > bound, (preset, D_last)
         assert m["circulation"] == circ
         assert abs(m["area_drift"]) < 5e-3
 
@@ -159,3 +160,12 @@ def test_ehd_drop_material_input_errors():
 
 E_LAYERS_40 = 2.2e-3
 Q_LAYERS_40 = 6.5e-3
+
+
+def test_ehd_couette_short_run():
+    """The drop in Couette flow starts tilting toward the flow at 45 degrees and stays
+    intact (resolution 24, t* = 0.4)."""
+    m = run("ehd_couette", resolution=24, t_end=0.2)
+    assert 0.0 < m["D_end"] < 0.1
+    assert 20.0 < m["tilt_end"] < 60.0
+    assert abs(m["area_drift"]) < 2e-3

@@ -17,11 +17,18 @@ from sphehd.runner import resume_run, run_case
 CASE = ("taylor_green", {"resolution": 24, "t_end": 0.2})
 
 
-def test_restart_is_bitwise_identical(tmp_path, monkeypatch):
+RESTART_CASES = [CASE, ("ehd_drop", {"resolution": 32, "t_end": 4.0, "steady_stop": False}),
+                 ("tc_migration", {"resolution": 24, "t_end": 0.002})]
+
+
+@pytest.mark.parametrize("case", RESTART_CASES, ids=[c[0] for c in RESTART_CASES])
+def test_restart_is_bitwise_identical(tmp_path, monkeypatch, case):
     """A run that crashes after step 7 (last checkpoint at step 5) and is resumed ends with
     bitwise the same particle arrays as the uninterrupted run (default threads and solver
-    settings, AMG hierarchy reused across the restart)."""
+    settings, AMG hierarchies of the PPE and of the potential solve reused across the
+    restart, the temperature carried)."""
     from sphehd.simulation import Simulation
+    CASE = case
     full = run_case(CASE[0], CASE[1], out=tmp_path / "full", quiet=True)["_sim"]
     done = Simulation.done
 
@@ -38,7 +45,9 @@ def test_restart_is_bitwise_identical(tmp_path, monkeypatch):
     assert full.model.step_count == resumed.model.step_count > 7
     for name in ("x", "v", "p", "rho", "vol", "id"):
         assert np.array_equal(getattr(a, name), getattr(b, name)), name
-    assert full.series["kinetic_energy"] == resumed.series["kinetic_energy"]
+    for name in a.fields:
+        assert np.array_equal(a.fields[name], b.fields[name]), name
+    assert full.series == resumed.series
 
 
 def test_atomic_write_keeps_previous_file_on_crash(tmp_path, monkeypatch):

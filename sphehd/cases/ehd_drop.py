@@ -25,8 +25,13 @@ Metrics: ``D`` (mean over the last T2 of the C = 0.5 contour extents, SPEC 7; si
 ``t_steady``, ``centroid_drift`` (/a), ``area_drift``, ``u_theta_45`` (surface tangential
 velocity at 45 degrees from the field: the coefficient c of a least-squares fit
 u_theta = c sin 2 theta over the particles within dx of r = a), ``u_theta_45_theory``
-(= -U of SPEC V4), ``circulation`` ("equator_to_pole" when c < 0). The series D(t),
+(= -U of SPEC V4), ``circulation`` ("equator_to_pole" when c < 0),
+``oscillation_period`` (mean time between maxima of D; reference T2). ``E0 = 0`` with an
+initial deformation ``D0`` (area-preserving ellipse) is the free capillary oscillation. The series D(t),
 D_moments(t), centroid and u_theta_45(t) go to series.csv.
+
+Numerical override (declared, SPEC 12): ``shift_alpha = 0.2`` (``numerics_overrides`` says
+why: slow flow under the capillary time step).
 
 Tolerances (SD1 defaults; the D reference and bound follow the preset: 7 % for SD1-SD3,
 15 % for SD4-SD5 at resolution 240):
@@ -51,7 +56,7 @@ from ..physics.interface import InterfaceGeometry
 from ..physics.surface_tension import SurfaceTension
 from ..simulation import Simulation
 from ..state import Particles
-from ._common import Tolerance, ring_lattice, tolerance_table_doc
+from ._common import SLOW_FLOW_SHIFT, SLOW_FLOW_SHIFT_REASON, Tolerance, ring_lattice, tolerance_table_doc
 
 NAME = "ehd_drop"
 REFERENCE_LENGTH = "box side L"
@@ -82,7 +87,10 @@ class Params:
     S: float = param(0.0, low=0.0, doc="eps_d/eps_b (0: not given)")
     R_ratio: float = param(0.0, low=0.0, doc="cond_d/cond_b (0: not given)")
     gamma: float = param(0.0, unit="N/m", low=0.0, doc="surface tension (0: preset)")
-    E0: float = param(1.0, unit="V/m", low=0.0, low_open=True, doc="applied field")
+    E0: float = param(1.0, unit="V/m", low=0.0, doc="applied field (0: none, a capillary "
+                                                     "oscillation test with D0)")
+    D0: float = param(0.0, low=-0.5, high=0.5, doc="initial deformation (area-preserving "
+                                                    "ellipse, > 0 along the field)")
     mu_d: float = param(1.0, unit="Pa s", low=0.0, low_open=True, doc="drop viscosity")
     mu_b: float = param(1.0, unit="Pa s", low=0.0, low_open=True, doc="bulk viscosity")
     rho_d: float = param(1000.0, unit="kg/m^3", low=0.0, low_open=True, doc="drop density")
@@ -167,6 +175,7 @@ def dimensionless(p: Params) -> dict:
     ca = an.ca_e(eps_b, p.E0, p.R_drop, gamma)
     U = abs(an.circulation_U(eps_b, p.E0, p.R_drop, p.mu_b, S, R, p.mu_d / p.mu_b))
     return {"S": S, "R": R, "M": p.mu_d / p.mu_b, "Ca_E": ca, "D_2D": an.D_2D(S, R, ca),
+            "Oh": p.mu_b / np.sqrt(p.rho_b * gamma * p.R_drop),
             "Re_circulation": p.rho_b * U * p.R_drop / p.mu_b,
             "T2": an.capillary_period(p.rho_d, p.rho_b, p.R_drop, gamma),
             "charge_relaxation_time_b": eps_b / cond_b}
@@ -186,6 +195,13 @@ def surface_u_theta(model, center, a):
     return float(np.dot(ut, s2) / den) if den > 0 else 0.0
 
 
+def numerics_overrides(p: Params) -> dict:
+    return dict(SLOW_FLOW_SHIFT)
+
+
+numerics_overrides.__doc__ = SLOW_FLOW_SHIFT_REASON
+
+
 def build(p: Params, numerics=None) -> Simulation:
     eps_d, cond_d, eps_b, cond_b, gamma, overridden = materials(p)
     L = p.L_over_R * p.R_drop
@@ -193,16 +209,20 @@ def build(p: Params, numerics=None) -> Simulation:
     n_side = int(round(L / dx))
     c = np.array([L / 2, L / 2])
     x = ring_lattice((0.0, 0.0), (L, L), dx, c, p.R_drop + 4 * dx, r_interface=p.R_drop)
+    k = np.sqrt((1 + p.D0) / (1 - p.D0))      # semi-axes a/k across, a k along the field
+    rel = x - c
+    inside = (rel[:, 0] * k / p.R_drop) ** 2 + (rel[:, 1] / (k * p.R_drop)) ** 2 < 1.0
     parts = Particles(x=x, v=np.zeros_like(x), m=np.ones(len(x)),
-                      phase=(np.linalg.norm(x - c, axis=1) < p.R_drop).astype(np.int32),
-                      id=np.arange(len(x)))
+                      phase=inside.astype(np.int32), id=np.arange(len(x)))
     box = Box((0.0, 0.0), (L, L))
     pres = {"y+": ScalarBC("dirichlet", 0.0)} if p.pressure_bc == "dirichlet_top" else {}
     fluids = [Fluid(rho=p.rho_b, mu=p.mu_b, eps=eps_b, cond=cond_b),
               Fluid(rho=p.rho_d, mu=p.mu_d, eps=eps_d, cond=cond_d)]
-    el = ElectricField({"y-": ScalarBC("dirichlet", 0.0),
-                        "y+": ScalarBC("dirichlet", p.E0 * L)}, mode=p.mode)
-    model = Model(parts, box, dx, fluids, [Viscosity(), SurfaceTension(gamma), el],
+    terms = [Viscosity(), SurfaceTension(gamma)]
+    if p.E0 > 0:
+        terms.append(ElectricField({"y-": ScalarBC("dirichlet", 0.0),
+                                    "y+": ScalarBC("dirichlet", p.E0 * L)}, mode=p.mode))
+    model = Model(parts, box, dx, fluids, terms,
                   bcs=FieldBCs(pressure=pres), numerics=numerics,
                   geometry=InterfaceGeometry())
     T2 = an.capillary_period(p.rho_d, p.rho_b, p.R_drop, gamma)
@@ -262,13 +282,20 @@ def steady_test(sim) -> bool:
     return ok
 
 
+def oscillation_period(t, D):
+    """Mean time between successive maxima of D (nan with fewer than two)."""
+    k = np.nonzero((D[1:-1] > D[:-2]) & (D[1:-1] >= D[2:]))[0] + 1
+    return float(np.mean(np.diff(t[k]))) if len(k) >= 2 else float("nan")
+
+
 def reference(p: Params) -> dict:
     eps_d, cond_d, eps_b, cond_b, gamma, _ = materials(p)
     S, R, M = eps_d / eps_b, cond_d / cond_b, p.mu_d / p.mu_b
     ca = an.ca_e(eps_b, p.E0, p.R_drop, gamma)
     out = {"D_2D": an.D_2D(S, R, ca), "D_taylor_3d": an.D_taylor_3d(S, R, M, ca),
            "Ca_E": ca, "circulation": an.circulation_direction(S, R),
-           "u_theta_45": -an.circulation_U(eps_b, p.E0, p.R_drop, p.mu_b, S, R, M)}
+           "u_theta_45": -an.circulation_U(eps_b, p.E0, p.R_drop, p.mu_b, S, R, M),
+           "oscillation_period": an.capillary_period(p.rho_d, p.rho_b, p.R_drop, gamma)}
     if _is_pure_preset(p):
         out["D_basilisk"] = D_BASILISK[p.preset] if p.E0 == 1.0 else None
         out["D_thesis"] = D_THESIS[p.preset] if p.E0 == 1.0 else None
@@ -287,7 +314,7 @@ def measure(sim) -> dict:
     D = float(np.mean(s["D"][last]))
     out = {"D": D, "D_moments": float(np.mean(s["D_moments"][last])),
            "D_2D": ref["D_2D"], "D_over_D2D": D / ref["D_2D"] if ref["D_2D"] else np.nan,
-           "Ca_E": ref["Ca_E"], "D_over_Ca_E": D / ref["Ca_E"],
+           "Ca_E": ref["Ca_E"], "D_over_Ca_E": D / ref["Ca_E"] if ref["Ca_E"] else np.nan,
            "D_peak": float(s["D"][np.argmax(np.abs(s["D"]))]),
            "D_last_p2p": float(np.ptp(s["D"][last])),
            "t_steady": sim.t_steady if sim.t_steady is not None else np.nan,
@@ -296,7 +323,9 @@ def measure(sim) -> dict:
            "area_drift": float(s["area_drift"][-1]),
            "u_theta_45": float(np.mean(s["u_theta_45"][last])),
            "u_theta_45_theory": ref["u_theta_45"],
-           "u_theta_45_over_E0sq": float(np.mean(s["u_theta_45"][last])) / p.E0**2,
+           "u_theta_45_over_E0sq": float(np.mean(s["u_theta_45"][last])) / p.E0**2
+           if p.E0 > 0 else np.nan,
+           "oscillation_period": oscillation_period(s["t"], s["D"]),
            "max_speed": float(s["max_speed"][-1])}
     out["circulation"] = "equator_to_pole" if out["u_theta_45"] < 0 else "pole_to_equator"
     if ref.get("D_basilisk"):

@@ -20,6 +20,9 @@ and at t = 1, 2, 3 s (``D_t1`` ...), ``shape`` ("prolate"/"oblate" along the fie
 ``area_drift``; series of D, centroid and mean velocity in series.csv. Interface shapes:
 run with ``--snapshot-dt 1``.
 
+Numerical override (declared, SPEC 12): ``shift_alpha = 0.2`` (``numerics_overrides`` says
+why: slow flow under the capillary time step).
+
 Tolerances:
 
 {TOLERANCES}
@@ -43,7 +46,7 @@ from ..physics.marangoni import Marangoni
 from ..physics.surface_tension import SurfaceTension
 from ..simulation import Simulation
 from ..state import Particles
-from ._common import Tolerance, ring_lattice, tolerance_table_doc
+from ._common import SLOW_FLOW_SHIFT, SLOW_FLOW_SHIFT_REASON, Tolerance, ring_lattice, tolerance_table_doc
 
 NAME = "ehd_tc"
 REFERENCE_LENGTH = "box side L"
@@ -88,6 +91,13 @@ def tolerances(p: Params):
 
 TOLERANCES = tolerances(Params())
 __doc__ = __doc__.format(TOLERANCES=tolerance_table_doc(TOLERANCES))
+
+
+def numerics_overrides(p: Params) -> dict:
+    return dict(SLOW_FLOW_SHIFT)
+
+
+numerics_overrides.__doc__ = SLOW_FLOW_SHIFT_REASON
 
 
 def build(p: Params, numerics=None) -> Simulation:

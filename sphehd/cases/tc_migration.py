@@ -18,6 +18,9 @@ volume-weighted mean vertical velocity), ``U_max`` and ``t_max`` (/t_r), ``direc
 ``net_force_resting`` = |sum of the capillary + Marangoni force on the resting drop at
 t = 0| / (|gamma_T dT/dy| 2 pi a) (it must vanish: SPEC V7), and the U/U_r(t/t_r) series.
 
+Numerical override (declared, SPEC 12): ``shift_alpha = 0.2`` (``numerics_overrides`` says
+why).
+
 Tolerances:
 
 {TOLERANCES}
@@ -41,7 +44,7 @@ from ..physics.marangoni import Marangoni
 from ..physics.surface_tension import SurfaceTension
 from ..simulation import Simulation
 from ..state import Particles
-from ._common import Tolerance, ring_lattice, tolerance_table_doc
+from ._common import SLOW_FLOW_SHIFT, SLOW_FLOW_SHIFT_REASON, Tolerance, ring_lattice, tolerance_table_doc
 
 NAME = "tc_migration"
 REFERENCE_LENGTH = "box side"
@@ -56,11 +59,19 @@ class Params:
     gradT: float = param(200.0, unit="K/m", low=0.0, low_open=True, doc="temperature gradient")
     T_center: float = param(290.576, unit="K", doc="temperature at the drop centre")
     gamma0: float = param(0.01, unit="N/m", low=0.0, low_open=True, doc="gamma at T0")
-    gamma_T: float = param(-0.002, unit="N/(m K)", doc="d gamma / dT")
+    gamma_T: float = param(-0.002, unit="N/(m K)", high=0.0, high_open=True,
+                           doc="d gamma / dT (< 0: U_r = -gamma_T |grad T| a / mu_b)")
     T0: float = param(290.0, unit="K", doc="reference temperature of gamma")
     t_end: float = param(0.12, unit="s", low=0.0, low_open=True, doc="end time (2 t_r)")
 
     def validate(self):
+        t_hot = self.T_center + self.gradT * self.box_over_a * self.a / 2
+        t_cold = self.T_center - self.gradT * self.box_over_a * self.a / 2
+        gmin = min(self.gamma0 + self.gamma_T * (t - self.T0) for t in (t_hot, t_cold))
+        if gmin <= 0:
+            raise ConfigError(f"gamma0 = {self.gamma0!r}, gamma_T = {self.gamma_T!r}, "
+                              f"T0 = {self.T0!r}: the surface tension would reach {gmin:.3g} "
+                              "N/m in the box; it must stay > 0")
         if self.resolution / self.box_over_a < 4:
             raise ConfigError("parameter 'resolution': the drop radius must span at least 4 "
                               f"particles (resolution / box_over_a = "
@@ -89,6 +100,15 @@ def dimensionless(p: Params) -> dict:
     return {"U_r": U_r, "t_r": t_r, "Re": BULK.rho * U_r * p.a / BULK.mu,
             "Ma": U_r * p.a / (BULK.k / (BULK.rho * BULK.cp)),
             "U_over_Ur_unbounded_2d": an.tc_migration_2d(DROP.mu / BULK.mu, DROP.k / BULK.k)}
+
+
+def numerics_overrides(p: Params) -> dict:
+    return dict(SLOW_FLOW_SHIFT)
+
+
+numerics_overrides.__doc__ = SLOW_FLOW_SHIFT_REASON + """ In this case with 0.05
+the rear of the drop roughened and U/U_r fell from 0.137 to -0.04 after t = 1.4 t_r
+(resolution 48); with 0.2 it stays at 0.125-0.137."""
 
 
 def build(p: Params, numerics=None) -> Simulation:

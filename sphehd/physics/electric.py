@@ -11,7 +11,7 @@ of ``cond`` or ``eps``: an arithmetic mean makes the field depend on the interfa
 thickness, thesis section 2.2.1), mirror ghosts (Dirichlet potential on electrodes, a
 value that varies linearly along a wall included; Neumann elsewhere; SPEC 3) folded into
 their sources, and the same :func:`sphehd.linalg.solve` as the PPE (CG + AMG, tolerance
-1e-8 by default, SPEC 4).
+``numerics.potential_rtol`` = 1e-8 by default, SPEC 4).
 
 * Field: E = -grad phi by the Bonet-Lok corrected difference gradient (SPEC 2; never the
   thesis's symmetric form, Energies eq. 20, which does not vanish for a constant phi on
@@ -21,14 +21,14 @@ their sources, and the same :func:`sphehd.linalg.solve` as the PPE (CG + AMG, to
   model has no free charge and q is reported as computed (round-off level in the bulk).
 * Force: divergence of the Maxwell stress T = eps (E E - 1/2 |E|^2 I) (SPEC 1-2), with T
   on ghosts made from the ghost fields (for a single mirror T_g = R T_s R),
-  ``electric_force = "stress"``: f_i = sum_j V_j (T_j - T_i) . B_i^-1 grad_i W_ij, exactly
+  ``numerics.electric_force = "stress"``: f_i = sum_j V_j (T_j - T_i) . B_i^-1 grad_i W_ij, exactly
   SPEC 2's form; it vanishes in a uniform field and telescopes across the interface band
   to the jump of T.n. ``"balanced"`` (default) writes the same divergence with the pair
   weight of the pressure force, f_i/rho_i = (1/V_i) sum_j (V_i^2 + V_j^2)/(rho_i + rho_j)
   (T_j - T_i) . B_i^-1 grad_i W_ij, which is the stress form on uniform volumes and equal
   densities, and is balanced against the pressure gradient of the projection the way the
   capillary force is (:mod:`sphehd.physics.surface_tension`). Either is applied only in the
-  band of particles whose kernel support sees a change of eps or cond: elsewhere
+  band of particles within two kernel supports (4h) of a change of eps or cond: elsewhere
   div T = q E vanishes identically (uniform eps/cond, div(cond grad phi) = 0), while its
   discretisation does not where the field is singular. In the continuum both equal
   q E - 1/2 |E|^2 grad eps (:func:`point_force`; compared in the tests away from the
@@ -108,6 +108,21 @@ def property_band(ptr, col, a_all, b_all, n):
     return out
 
 
+@njit(parallel=True, cache=True)
+def dilate(ptr, col, mask_all, n):
+    """mask grown by one kernel support."""
+    out = np.zeros(n, dtype=np.bool_)
+    for i in prange(n):
+        if mask_all[i]:
+            out[i] = True
+            continue
+        for k in range(ptr[i], ptr[i + 1]):
+            if mask_all[col[k]]:
+                out[i] = True
+                break
+    return out
+
+
 def point_force(q, E, eps_grad):
     """Continuum-equivalent point form q E - 1/2 |E|^2 grad eps (SPEC 1), shape (n, dim)."""
     return q[:, None] * E - 0.5 * (E**2).sum(axis=1)[:, None] * eps_grad
@@ -122,8 +137,6 @@ class ElectricField:
         Potential conditions; sides not given are Neumann (insulating). At least one
         Dirichlet side is required (otherwise the field is undefined).
     mode : "leaky" or "perfect"
-    rtol : float
-        Relative tolerance of the potential solve (default 1e-8, SPEC 4).
     force : bool
         Add f_e to the momentum equation (False for field-only cases).
     corner_value : float or None
@@ -134,20 +147,16 @@ class ElectricField:
     """
     name = "electric"
 
-    def __init__(self, bcs: dict, mode="leaky", rtol=1e-8, force=True, electric_force="balanced",
-                 amg="sa", corner_value=None):
+    def __init__(self, bcs: dict, mode="leaky", force=True, amg="sa", corner_value=None):
         if mode not in ("leaky", "perfect"):
             raise ValueError(f"electric mode {mode!r} not in ('leaky', 'perfect')")
-        if electric_force not in ("balanced", "stress"):
-            raise ValueError(f"electric_force {electric_force!r} not in ('balanced', 'stress')")
         if not any(bc.kind == "dirichlet" for bc in bcs.values()):
             raise ValueError("electric field: at least one Dirichlet (electrode) side needed")
         self.bcs = dict(bcs)
         self.corner_value = corner_value
         self.mode = mode
         self.force = force
-        self.electric_force = electric_force
-        self.solver = LinearSolver("potential", method="cg", amg=amg, rtol=rtol)
+        self.solver = LinearSolver("potential", method="cg", amg=amg, rtol=1e-8)
         self.last_amax = 0.0
 
     # -- stage 3 ----------------------------------------------------------------------
@@ -156,8 +165,6 @@ class ElectricField:
         Returns the solve statistics."""
         nl = ctx.nl
         n = nl.n
-        g = ctx.ghosts
-        x = model.particles.x
         coef = model.prop("cond" if self.mode == "leaky" else "eps")
         if np.any(coef <= 0):
             raise ValueError(f"electric field: {'cond' if self.mode == 'leaky' else 'eps'} "
@@ -172,6 +179,7 @@ class ElectricField:
             A = csr_from_arrays(data, indices, indptr, n)
             b = -extra
         scale = float(np.max(np.abs(poff), initial=0.0)) * float(np.abs(data).max(initial=0.0))
+        self.solver.rtol = model.numerics.potential_rtol
         phi, info = self.solver.solve(A, b, b_scale=scale * np.sqrt(n))
         model.timings["potential_amg_setup"] = model.timings.get("potential_amg_setup", 0.0) \
             + info.setup_s
@@ -226,13 +234,16 @@ class ElectricField:
                            eps_all[:, None] * E_all, ctx.vol_all, n, ctx.Linv, True)
         T_all = maxwell_stress(E_all, eps_all)
         acc = stress_divergence(nl.ptr, nl.col, nl.dx, nl.r, nl.dwdr, T_all, ctx.vol_all,
-                                ctx.rho_all, n, ctx.Linv, self.electric_force == "balanced")
+                                ctx.rho_all, n, ctx.Linv,
+                                model.numerics.electric_force == "balanced")
         # where eps and cond are uniform over the kernel support, div T = q E = 0 exactly
         # (div(cond grad phi) = 0 with eps/cond uniform); the discrete stress divergence
         # is not, and where the field is singular (an electrode meeting a grounded wall at
         # a corner, E ~ 1/r) its error drove the fluid at m/s (V8): it is applied only in
-        # the band where eps or cond varies
+        # band where eps or cond varies, grown by one kernel support (E and T are smeared
+        # over that distance, and cutting the band at 2h took 80 % of the SD4 deformation)
         band = property_band(nl.ptr, nl.col, eps_all, model.prop("cond")[ctx.src_all], n)
+        band = dilate(nl.ptr, nl.col, band[ctx.src_all], n)
         acc[~band] = 0.0
         ctx.phi = phi
         ctx.E = E
@@ -257,9 +268,3 @@ class ElectricField:
             return np.inf, "electric"
         return model.numerics.c_body * np.sqrt(model.h / self.last_amax), "electric"
 
-
-def electrodes(dim, axis, v_lo, v_hi, lo, hi, gradient=None):
-    """Potential conditions: electrodes at potential ``v_lo``/``v_hi`` on the low/high
-    sides of ``axis`` (others Neumann)."""
-    a = "xyz"[axis]
-    return {a + "-": ScalarBC("dirichlet", v_lo), a + "+": ScalarBC("dirichlet", v_hi)}

@@ -1,0 +1,105 @@
+"""Property-based input tests (issue 8; SPEC 12's counting rules): for every case, values
+outside a parameter's range give a ConfigError naming the parameter (before anything is
+built), and random parameter sets inside the ranges either are rejected by the case's own
+consistency check with a ConfigError, or run a few steps at a small size with the
+particle count conserved and every field finite."""
+import math
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, Phase, assume, given, settings
+from hypothesis import strategies as st
+
+from sphehd.cases import CASES, get_case
+from sphehd.params import ConfigError, resolve, specs
+
+# the smallest sizes at which each case builds (the fuzzed runs must stay cheap)
+SMALL = {"poiseuille": 10, "couette": 10, "taylor_green": 16, "lid_cavity": 16,
+         "hydrostatic": 10, "laplace": 24, "hysing": 16, "bubble_breakup": 24,
+         "ehd_layers": 16, "ehd_cylinder": 64, "ehd_drop": 32, "ehd_couette": 16,
+         "marangoni_static": 16, "tc_migration": 24, "ehd_tc": 32}
+# parameters held at their defaults: they set the size or the geometry's particle count
+HELD = {"resolution", "dx", "t_end", "L_over_R", "L_over_a", "box_over_a", "seed", "D0"}
+
+
+def test_every_case_has_a_small_size():
+    assert set(SMALL) == set(CASES)
+
+
+def _outside_values(spec):
+    out = []
+    if spec.low is not None:
+        out.append(spec.low - (1 if spec.low == 0 else abs(spec.low)) if not spec.low_open
+                   else spec.low)
+    if spec.high is not None and math.isfinite(spec.high):
+        out.append(spec.high + abs(spec.high) + 1 if not spec.high_open else spec.high)
+    return out
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_out_of_range_values_name_the_parameter(case):
+    mod = get_case(case)
+    for name, (f, spec) in specs(mod.Params).items():
+        if spec.choices is not None:
+            bad = ["no-such-choice"] if isinstance(f.default, str) else []
+        elif isinstance(f.default, bool) or not isinstance(f.default, (int, float)):
+            bad = []
+        else:
+            bad = _outside_values(spec) + [float("nan")]
+            if isinstance(f.default, int):
+                bad = [int(b) for b in bad if math.isfinite(b)]
+        for value in bad:
+            with pytest.raises(ConfigError, match=name):
+                resolve(mod.Params, {name: value})
+
+
+def _inside(name, f, spec):
+    d = f.default
+    if spec.choices is not None:
+        return st.sampled_from(spec.choices)
+    if isinstance(d, bool):
+        return st.booleans()
+    if isinstance(d, int):
+        return st.just(d)
+    lo = spec.low if spec.low is not None else (d - abs(d) - 1)
+    hi = spec.high if spec.high is not None and math.isfinite(spec.high) else (d + 2 * abs(d) + 1)
+    if d > 0:   # physical scales: stay within a factor 3 of the default inside the range
+        lo, hi = max(lo, d / 3), min(hi, 3 * d)
+    if spec.low_open and lo == spec.low:
+        lo = lo + 1e-6 * (abs(lo) + 1)
+    return st.floats(min_value=lo, max_value=hi, allow_nan=False, allow_infinity=False)
+
+
+def _strategy(case):
+    mod = get_case(case)
+    parts = {name: _inside(name, f, spec) for name, (f, spec) in specs(mod.Params).items()
+             if name not in HELD}
+    return st.fixed_dictionaries(parts)
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_random_valid_inputs_run_a_few_steps(case):
+    mod = get_case(case)
+
+    # no shrinking/explain phases: their tracer makes each stepped run ~100x slower
+    @settings(max_examples=3, deadline=None, derandomize=True, database=None,
+              phases=[Phase.explicit, Phase.generate],
+              suppress_health_check=list(HealthCheck))
+    @given(_strategy(case))
+    def check(values):
+        values = dict(values, resolution=SMALL[case])
+        try:
+            params = resolve(mod.Params, values)
+        except ConfigError:
+            assume(False)        # an inconsistent combination, rejected with a named error
+        sim = mod.build(params)
+        n0 = sim.model.particles.n
+        if mod.TIME_DEPENDENT:
+            sim.max_steps = 3
+            sim.run()
+            assert sim.model.step_count == 3
+        p = sim.model.particles
+        assert p.n == n0
+        for name, a in [("x", p.x), ("v", p.v), ("p", p.p)] + list(p.fields.items()):
+            assert np.all(np.isfinite(a)), name
+    check()
