@@ -66,7 +66,7 @@ def test_csf_is_balanced_by_pressure_of_same_operator():
     kap_all = np.full(nl.n_all, kappa)
     rel_all = np.ones(nl.n_all, dtype=bool)
     a_s = csf_balanced(nl.ptr, nl.col, nl.dx, nl.r, nl.dwdr, ctx.C_all, kap_all, rel_all,
-                       ctx.vol_all, ctx.rho_all, gamma, nl.n, ctx.Linv)
+                       ctx.vol_all, ctx.rho_all, np.full(nl.n_all, gamma), nl.n, ctx.Linv)
     gp = ops.weighted_gradient(nl.ptr, nl.col, nl.dx, nl.r, nl.dwdr, gamma * kappa * ctx.C_all,
                                ctx.vol_all, 1.0 / ctx.rho_all, nl.n, ctx.Linv, True)
     np.testing.assert_allclose(a_s, gp, rtol=1e-12, atol=1e-12 * np.abs(gp).max())
