@@ -155,10 +155,20 @@ def _attach(sim, outdir, meta, quiet=True, mod=None, params=None):
             _log_header(log, sim, meta, mod, params)
         every = int(meta.get("log_every", 10))
 
+        from . import diagnostics as dg
+        area0 = dg.area(sim.model) if (sim.model.particles.phase == 1).any() else None
+        warned = []
+
         def log_step(s):
             info = s.model.last_info
             if info is None:
                 return
+            if area0 and not warned:
+                drift = dg.area(s.model) / area0 - 1.0
+                if abs(drift) > 0.01:
+                    warned.append(drift)
+                    log.warning("drop area drift %.2f %% at step %d, t = %.6g s (beyond 1 %%)",
+                                100 * drift, info.step, info.t)
             solves = "; ".join(f"{si.name} {si.iterations} it res {si.residual:.2e}"
                                + (" (AMG rebuilt)" if si.rebuilt else "")
                                for si in info.solves)

@@ -37,7 +37,9 @@ class Simulation:
         self.progress = None        # object with update(t) and close(), e.g. a tqdm bar
         self._interrupted = False
         self.dt_first = None
-        self.dt_floor = 1e-4       # stop when dt falls below this fraction of the first dt
+        self.dt_floor = 1e-3       # stop when dt falls below this fraction of the first dt
+        self.speed_jump = 20.0     # stop when max |v| jumps above this multiple of its
+        self._speeds = []          # median over the last 20 steps (a blow-up)
 
     def add_callback(self, fn, every_steps=0, every_time=0.0, name=""):
         """Call ``fn(sim)`` every ``every_steps`` steps or ``every_time`` simulated seconds
@@ -112,7 +114,9 @@ class Simulation:
                     dt, limiter = remaining, limiter + "+stop"
                 elif dt > 0.5 * remaining:
                     dt = 0.5 * remaining       # avoid a tiny last step
-                m.step(dt, limiter)
+                saved = self._save_state()
+                info = m.step(dt, limiter)
+                self._check_blowup(info, saved)
                 self._run_callbacks()
                 if self.progress is not None:
                     self.progress.update(m.time)
@@ -123,6 +127,39 @@ class Simulation:
             if self.progress is not None:
                 self.progress.close()
         return self
+
+    def _save_state(self):
+        """Copies of the particle arrays and clock, restored if the next step blows up (so
+        the failure checkpoint holds the last good state)."""
+        m = self.model
+        p = m.particles
+        return ({k: a.copy() for k, a in p.arrays().items()}, m.time, m.step_count)
+
+    def _check_blowup(self, info, saved):
+        vmax = getattr(info, "max_speed", None)
+        if vmax is None:
+            return
+        hist = self._speeds
+        if len(hist) >= 20:
+            ref = float(np.median(hist[-20:]))
+            if ref > 0 and vmax > self.speed_jump * ref:
+                from .errors import SimulationError
+                from .state import Particles
+                m = self.model
+                step, t = m.step_count, m.time
+                i = int(np.argmax((m.particles.v**2).sum(axis=1)))
+                pos = m.particles.x[i].copy()
+                arrays, t0, s0 = saved
+                m.particles = Particles.from_arrays(arrays)
+                m._props = {}
+                m.time, m.step_count = t0, s0
+                raise SimulationError(
+                    f"blow-up: max |v| jumped to {vmax:.3e} m/s, {vmax / ref:.0f} times its "
+                    f"median over the last 20 steps ({ref:.3e})", step=step, t=t, index=i,
+                    position=pos)
+        hist.append(vmax)
+        if len(hist) > 200:
+            del hist[:100]
 
     def series_arrays(self):
         return {k: np.asarray(v) for k, v in self.series.items()}

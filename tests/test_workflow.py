@@ -134,3 +134,28 @@ def test_time_step_collapse_stops_the_run():
     sim.model.particles.v[0, 0] = 1e9        # a blow-up: the CFL bound collapses
     with pytest.raises(SimulationError, match="time step collapsed"):
         sim.run()
+
+
+def test_speed_blowup_stops_the_run_and_keeps_the_state_before_it(tmp_path, monkeypatch):
+    """A step whose max |v| jumps 1000x is undone: metrics.json says failed with the
+    reason, and the checkpoint holds the particles of the step before."""
+    from sphehd.model import Model
+    step = Model.step
+    snap = {}
+
+    def bad_step(self, dt=None, limiter=None):
+        if self.step_count == 25:
+            snap["x"] = self.particles.x.copy()
+            snap["t"] = self.time
+            info = step(self, dt, limiter)
+            self.particles.v *= 1000.0
+            info.max_speed *= 1000.0
+            return info
+        return step(self, dt, limiter)
+    monkeypatch.setattr(Model, "step", bad_step)
+    res = run_case("taylor_green", {"resolution": 16, "t_end": 1.0}, out=tmp_path / "r",
+                   quiet=True)
+    assert res["status"] == "failed" and "blow-up" in res["reason"]
+    z = np.load(tmp_path / "r" / "checkpoint.npz")
+    assert np.array_equal(z["p_x"], snap["x"])
+    assert float(z["m_time"]) == snap["t"]
