@@ -5,6 +5,8 @@
                [--checkpoint-every N] [--snapshot-every N | --snapshot-dt T] [--no-vtk]
     sphehd resume RUN_DIR [--t-end T]
     sphehd bench [--sizes N,N,...] [--steps N] [--json FILE]
+    sphehd sweep CASE --grid KEY=v1,v2 [--grid ...] [--set KEY=VALUE] [--jobs N] [--out DIR]
+    sphehd plot RUN_DIR [--field NAME] [--animate] [--out FILE]
 
 Exit status: 0 ok, 1 run failed (status "failed" in metrics.json), 2 invalid input,
 130 interrupted by Ctrl-C (a checkpoint is written; ``sphehd resume`` continues).
@@ -68,6 +70,18 @@ def main(argv=None):
     b.add_argument("--json", default=None, help="also write the JSON here")
     b.add_argument("--cases", default="taylor_green",
                    help="comma-separated: taylor_green, laplace (density ratio 10)")
+    sw = sub.add_parser("sweep", help="run the cartesian product of --grid values")
+    sw.add_argument("case")
+    sw.add_argument("--grid", action="append", metavar="KEY=v1,v2,...", default=[])
+    sw.add_argument("--set", action="append", metavar="KEY=VALUE", default=[])
+    sw.add_argument("--jobs", type=int, default=1)
+    sw.add_argument("--out", default=None, help="sweep folder (default runs/sweep-CASE-TIME)")
+    pl = sub.add_parser("plot", help="figure (PNG) or animation (GIF) of a run folder")
+    pl.add_argument("run_dir")
+    pl.add_argument("--field", default="p", help="particle field to colour by (default p)")
+    pl.add_argument("--animate", action="store_true",
+                    help="animate the snapshots (run with --snapshot-every/--snapshot-dt)")
+    pl.add_argument("--out", default=None)
     args = ap.parse_args(argv)
     try:
         if args.cmd == "list":
@@ -113,9 +127,58 @@ def main(argv=None):
                     raise ConfigError(f"--cases: {c!r} not in {sorted(BENCH_CASES)}")
             return bench_main([int(s) for s in args.sizes.split(",")], args.steps,
                               args.repeats, args.json, cases)
+        if args.cmd == "sweep":
+            import datetime
+            from .sweep import parse_grid, run_sweep
+            if args.jobs < 1:
+                raise ConfigError(f"--jobs {args.jobs}: must be >= 1")
+            out = args.out or ("runs/sweep-" + args.case + "-" +
+                               datetime.datetime.now().strftime("%Y%m%d-%H%M%S"))
+            rows, wall = run_sweep(args.case, parse_grid(args.grid), _parse_sets(args.set),
+                                   out, jobs=args.jobs)
+            failed = sum(r["status"] != "ok" for r in rows)
+            print(f"sweep: {len(rows)} runs ({failed} failed) in {wall:.1f} s; "
+                  f"summary in {out}/summary.csv")
+            return 0 if not failed else 1
+        if args.cmd == "plot":
+            return _plot(args)
     except ConfigError as e:
         print(f"sphehd: error: {e}", file=sys.stderr)
         return 2
+    return 0
+
+
+def _plot(args):
+    from pathlib import Path
+
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from . import plotting
+    from .output import load
+    run_dir = Path(args.run_dir)
+    if not run_dir.is_dir():
+        raise ConfigError(f"plot: {str(run_dir)!r} is not a run folder")
+    if args.animate:
+        out = plotting.animate(run_dir, out=args.out, field=args.field)
+        print(f"animation: {out}")
+        return 0
+    run = load(run_dir)
+    snap = run["final"] or (run["snapshots"][-1] if run["snapshots"] else None)
+    if snap is None:
+        raise ConfigError(f"plot: {str(run_dir)!r} has no final.npz or snapshots")
+    if args.field not in snap:
+        raise ConfigError(f"plot: field {args.field!r} not in the run; fields: "
+                          f"{', '.join(k for k in snap if k not in ('time', 'step', 'params'))}")
+    fig, ax = plt.subplots(figsize=(6, 5))
+    plotting.plot_particles(ax, snap, args.field)
+    if (snap["phase"] == 1).any():
+        plotting.plot_interface(ax, snap)
+    ax.set_title(f"{args.field}, t = {snap['time']:.4g} s")
+    out = Path(args.out) if args.out else run_dir / f"{args.field}.png"
+    fig.savefig(out, dpi=110)
+    print(f"figure: {out}")
     return 0
 
 

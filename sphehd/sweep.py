@@ -1,0 +1,166 @@
+"""Parameter sweeps: the cartesian product of ``--grid KEY=v1,v2,...`` runs of one case,
+in parallel processes (``concurrent.futures``), one run folder each, then a summary CSV
+of the parameters and scalar metrics and a plot.
+
+    sphehd sweep ehd_drop --grid S=0.5,2,5 --grid R_ratio=0.1,1,3 --set resolution=40 \\
+                 --jobs 2 --out runs/sr-map
+
+For ``ehd_drop`` with ``S`` and ``R_ratio`` on the grid the plot is the (S, R) map: the
+measured D/Ca_E against D_2D/Ca_E of small-deformation theory, prolate and oblate regions
+(the D_2D = 0 curve R^2 + R + 1 = 3 S) and the R = S line where the circulation reverses.
+Each worker process runs with ``NUMBA_NUM_THREADS = max(1, cores // jobs)``.
+"""
+from __future__ import annotations
+
+import itertools
+import os
+import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from pathlib import Path
+
+import numpy as np
+
+from .params import ConfigError
+
+
+def parse_grid(items) -> dict:
+    grid = {}
+    for it in items or ():
+        if "=" not in it:
+            raise ConfigError(f"--grid {it!r}: expected KEY=v1,v2,...")
+        k, v = it.split("=", 1)
+        vals = [s.strip() for s in v.split(",") if s.strip()]
+        if not vals:
+            raise ConfigError(f"--grid {it!r}: no values")
+        grid[k.strip()] = vals
+    if not grid:
+        raise ConfigError("sweep: give at least one --grid KEY=v1,v2,...")
+    return grid
+
+
+def _run_one(case, overrides, out, threads):
+    os.environ["NUMBA_NUM_THREADS"] = str(threads)
+    import numba
+    numba.set_num_threads(threads)
+    from .runner import run_case
+    res = run_case(case, overrides, out=out, overwrite=True, quiet=True)
+    res.pop("_sim", None)
+    return res
+
+
+def run_sweep(case, grid: dict, fixed: dict, out, jobs=1):
+    """Run every combination; return (rows, wall seconds). Invalid input of any point is
+    reported (ConfigError) before anything runs."""
+    from .cases import get_case
+    from .runner import split_overrides
+    mod = get_case(case)
+    keys = list(grid)
+    points = [dict(zip(keys, combo)) for combo in itertools.product(*grid.values())]
+    for pt in points:
+        split_overrides(mod, {**fixed, **pt})            # validate all before running
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    threads = max(1, (os.cpu_count() or 1) // max(jobs, 1))
+    t0 = time.perf_counter()
+    rows = []
+    import multiprocessing as mp
+    # spawn: a forked child would inherit the parent's Numba thread pool
+    with ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("spawn")) as ex:
+        futs = {}
+        for k, pt in enumerate(points):
+            name = "_".join(f"{a}={b}" for a, b in pt.items())
+            futs[ex.submit(_run_one, case, {**fixed, **pt}, out / f"{k:03d}_{name}",
+                           threads)] = pt
+        for f in as_completed(futs):
+            pt = futs[f]
+            res = f.result()
+            row = {**pt, "status": res["status"], "wall_s": res["wall_s"],
+                   "out": res["out"]}
+            for k2, v in res["metrics"].items():
+                if isinstance(v, (int, float, str, bool)):
+                    row[k2] = v
+            rows.append(row)
+    wall = time.perf_counter() - t0
+    rows.sort(key=lambda r: [str(r[k]) for k in keys])
+    write_summary(out / "summary.csv", rows)
+    if case == "ehd_drop" and {"S", "R_ratio"} <= set(keys):
+        plot_sr_map(rows, out / "sr_map.png")
+    else:
+        plot_generic(rows, keys, out / "sweep.png")
+    return rows, wall
+
+
+def write_summary(path, rows):
+    from .output import atomic_write_bytes
+    cols = []
+    for r in rows:
+        for k in r:
+            if k not in cols:
+                cols.append(k)
+    lines = [",".join(cols)]
+    for r in rows:
+        lines.append(",".join(str(r.get(c, "")) for c in cols))
+    atomic_write_bytes(path, ("\n".join(lines) + "\n").encode())
+
+
+def plot_sr_map(rows, path):
+    """(S, R) map of D/Ca_E: measured (colour of the markers) vs theory (background)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from .analytical import D_2D
+    S = np.array([float(r["S"]) for r in rows])
+    R = np.array([float(r["R_ratio"]) for r in rows])
+    meas = np.array([r.get("D_over_Ca_E", np.nan) if r["status"] == "ok" else np.nan
+                     for r in rows], float)
+    s_ax = np.geomspace(S.min() / 3, S.max() * 3, 200)
+    r_ax = np.geomspace(R.min() / 3, R.max() * 3, 200)
+    SS, RR = np.meshgrid(s_ax, r_ax)
+    th = D_2D(SS, RR, 1.0)
+    pts = np.concatenate([D_2D(S, R, 1.0), meas[np.isfinite(meas)]])
+    lim = 1.2 * float(np.nanmax(np.abs(pts))) if pts.size else 1.0
+    fig, ax = plt.subplots(figsize=(6, 5))
+    pc = ax.pcolormesh(SS, RR, np.clip(th, -lim, lim), cmap="RdBu_r", vmin=-lim, vmax=lim,
+                       shading="auto")
+    ax.contour(SS, RR, th, levels=[0.0], colors="k", linewidths=1.2)
+    ax.plot(s_ax, s_ax, "k--", lw=1.0)
+    sc = ax.scatter(S, R, c=meas, cmap="RdBu_r", vmin=-lim, vmax=lim, s=140,
+                    edgecolors="k", zorder=3)
+    for s_, r_, m_ in zip(S, R, meas):
+        ax.annotate(f"{m_:.3f}" if np.isfinite(m_) else "failed", (s_, r_), fontsize=7,
+                    xytext=(0, 9), textcoords="offset points", ha="center")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlim(s_ax[0], s_ax[-1])
+    ax.set_ylim(r_ax[0], r_ax[-1])
+    ax.set_xlabel("S = eps_d / eps_b")
+    ax.set_ylabel("R = cond_d / cond_b")
+    ax.set_title("D / Ca_E: markers measured, background D_2D theory\n"
+                 "solid: D_2D = 0 (prolate above), dashed: R = S (circulation reverses)",
+                 fontsize=9)
+    fig.colorbar(pc, ax=ax, label="D / Ca_E")
+    del sc
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
+
+
+def plot_generic(rows, keys, path):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    metrics = [k for k in rows[0] if k not in keys and k not in ("status", "wall_s", "out")
+               and isinstance(rows[0][k], (int, float)) and not isinstance(rows[0][k], bool)]
+    if not metrics:
+        return None
+    fig, ax = plt.subplots(figsize=(6, 4))
+    x = [str({k: r[k] for k in keys}) for r in rows]
+    ax.plot(range(len(rows)), [r.get(metrics[0], np.nan) for r in rows], "o-")
+    ax.set_xticks(range(len(rows)))
+    ax.set_xticklabels(x, rotation=60, fontsize=6, ha="right")
+    ax.set_ylabel(metrics[0])
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
