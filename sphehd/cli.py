@@ -7,6 +7,7 @@
     sphehd bench [--sizes N,N,...] [--steps N] [--json FILE]
     sphehd sweep CASE --grid KEY=v1,v2 [--grid ...] [--set KEY=VALUE] [--jobs N] [--out DIR]
     sphehd plot RUN_DIR [--field NAME] [--animate] [--out FILE]
+    sphehd validate [--quick] [--cases a,b,...] [--out DIR]
 
 Exit status: 0 ok, 1 run failed (status "failed" in metrics.json), 2 invalid input,
 130 interrupted by Ctrl-C (a checkpoint is written; ``sphehd resume`` continues).
@@ -82,6 +83,10 @@ def main(argv=None):
     pl.add_argument("--animate", action="store_true",
                     help="animate the snapshots (run with --snapshot-every/--snapshot-dt)")
     pl.add_argument("--out", default=None)
+    va = sub.add_parser("validate", help="run the validation cases, write report.md/html")
+    va.add_argument("--quick", action="store_true", help="the CI sizes (minutes)")
+    va.add_argument("--cases", default=None, help="comma-separated subset")
+    va.add_argument("--out", default="runs/validate")
     args = ap.parse_args(argv)
     try:
         if args.cmd == "list":
@@ -142,6 +147,23 @@ def main(argv=None):
             return 0 if not failed else 1
         if args.cmd == "plot":
             return _plot(args)
+        if args.cmd == "validate":
+            from .validate import PLAN, run_validation
+            cases = None
+            if args.cases:
+                cases = [c.strip() for c in args.cases.split(",")]
+                known = [p[0] for p in PLAN]
+                for c in cases:
+                    if c not in known:
+                        from .params import unknown_key
+                        raise unknown_key(c, known, what="validation case")
+            rows = run_validation(args.out, quick=args.quick, cases=cases)
+            n_fail = sum(not c["passed"] for r in rows for c in r["checks"])
+            bad = [r["case"] for r in rows if r["status"] != "ok"]
+            print(f"validate: {len(rows)} cases, {n_fail} failed checks"
+                  + (f", failed runs: {', '.join(bad)}" if bad else "")
+                  + f"; report in {args.out}/report.html and report.md")
+            return 0 if not bad else 1
     except ConfigError as e:
         print(f"sphehd: error: {e}", file=sys.stderr)
         return 2

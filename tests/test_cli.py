@@ -86,3 +86,18 @@ def test_example_case_files_are_valid():
     for f in files:
         case, params = read_case_file(f)
         resolve(get_case(case).Params, params)
+
+
+def test_validate_quick_writes_the_report(tmp_path):
+    """`sphehd validate --quick` over every case: every run finishes and the report lists
+    each metric with its reference and bound."""
+    from sphehd.cli import main
+    from sphehd.validate import PLAN
+    out = tmp_path / "v"
+    assert main(["validate", "--quick", "--out", str(out)]) == 0
+    md = (out / "report.md").read_text()
+    html_text = (out / "report.html").read_text()
+    for case, *_ in PLAN:
+        assert f"## {case}: ok" in md, case
+    assert "data:image/png;base64," in html_text
+    assert "| E_error |" in md and "| rel_error |" in md
