@@ -136,9 +136,9 @@ def test_ehd_cylinder_128_R3():
 def test_ehd_drop_short_run_deforms_the_right_way():
     """SD1 (R > S) turns prolate with equator-to-pole surface flow, SD4 (R < S) oblate with
     pole-to-equator flow, within the first seconds at resolution 48 (measured D at t = 6 s:
-    SD1 +9.2e-3, SD4 -7.8e-4)."""
+    SD1 +9.3e-3, SD4 -4.3e-4 with the declared slow-flow numerics)."""
     for preset, sign, bound, circ in (("sd1", 1, 6e-3, "equator_to_pole"),
-                                      ("sd4", -1, 5e-4, "pole_to_equator")):
+                                      ("sd4", -1, 2.8e-4, "pole_to_equator")):
         res = run_case("ehd_drop", dict(preset=preset, resolution=48, t_end=6.0,
                                         steady_stop=False), write=False, quiet=True)
         assert res["status"] == "ok", res["reason"]

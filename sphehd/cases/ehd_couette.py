@@ -19,7 +19,8 @@ field alone (SPEC V5: -0.013, -0.008, -0.027 for (5, 0.2), (5, 0.5), (10, 0.2) a
 series go to series.csv. Runs must stay stable to t* >= 1 (the one tolerance here);
 comparing D with and without the field is a matter of several runs (validate, tests).
 
-Numerical override (declared, SPEC 12): ``shift_alpha = 0.2`` (``numerics_overrides`` says
+Numerical override (declared, SPEC 12): ``shift_alpha = 0.2``, ``void_relax = 0.05``
+(``numerics_overrides`` says
 why: slow flow under the capillary time step).
 
 Tolerances:

@@ -30,7 +30,8 @@ u_theta = c sin 2 theta over the particles within dx of r = a), ``u_theta_45_the
 initial deformation ``D0`` (area-preserving ellipse) is the free capillary oscillation. The series D(t),
 D_moments(t), centroid and u_theta_45(t) go to series.csv.
 
-Numerical override (declared, SPEC 12): ``shift_alpha = 0.2`` (``numerics_overrides`` says
+Numerical override (declared, SPEC 12): ``shift_alpha = 0.2``, ``void_relax = 0.05``
+(``numerics_overrides`` says
 why: slow flow under the capillary time step).
 
 Tolerances (SD1 defaults; the D reference and bound follow the preset: 7 % for SD1-SD3,

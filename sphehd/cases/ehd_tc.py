@@ -20,7 +20,8 @@ and at t = 1, 2, 3 s (``D_t1`` ...), ``shape`` ("prolate"/"oblate" along the fie
 ``area_drift``; series of D, centroid and mean velocity in series.csv. Interface shapes:
 run with ``--snapshot-dt 1``.
 
-Numerical override (declared, SPEC 12): ``shift_alpha = 0.2`` (``numerics_overrides`` says
+Numerical override (declared, SPEC 12): ``shift_alpha = 0.2``, ``void_relax = 0.05``
+(``numerics_overrides`` says
 why: slow flow under the capillary time step).
 
 Tolerances:

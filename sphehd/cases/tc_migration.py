@@ -18,7 +18,8 @@ volume-weighted mean vertical velocity), ``U_max`` and ``t_max`` (/t_r), ``direc
 ``net_force_resting`` = |sum of the capillary + Marangoni force on the resting drop at
 t = 0| / (|gamma_T dT/dy| 2 pi a) (it must vanish: SPEC V7), and the U/U_r(t/t_r) series.
 
-Numerical override (declared, SPEC 12): ``shift_alpha = 0.2`` (``numerics_overrides`` says
+Numerical override (declared, SPEC 12): ``shift_alpha = 0.2``, ``void_relax = 0.05``
+(``numerics_overrides`` says
 why).
 
 Tolerances:
