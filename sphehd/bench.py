@@ -96,14 +96,35 @@ def startup(cache_dir):
     return float(out.stdout.strip().splitlines()[-1])
 
 
+def compare(new: dict, old: dict) -> str:
+    """Lines of new/old ratios of the median step time (and per stage) for the rows that
+    both results have (same case and particle count within 2 %)."""
+    lines = ["# ratios new/old of the median wall time per step (< 1: faster)"]
+    for r in new["sizes"]:
+        for o in old.get("sizes", []):
+            if o.get("case", "taylor_green") == r["case"] and \
+                    abs(o["particles"] - r["particles"]) <= 0.02 * r["particles"]:
+                ratio = r["wall_s_per_step_median"] / o["wall_s_per_step_median"]
+                st = ", ".join(
+                    f"{k} {r['stage_s_per_step'][k] / o['stage_s_per_step'][k]:.2f}"
+                    for k in r["stage_s_per_step"]
+                    if o["stage_s_per_step"].get(k, 0) > 1e-6 and k in o["stage_s_per_step"])
+                lines.append(f"{r['case']} {r['particles']}: {ratio:.2f} ({st})")
+    return "\n".join(lines)
+
+
 def main(sizes=(10000, 40000, 160000), steps=5, repeats=3, json_path=None,
-         cases=("taylor_green",)):
-    with tempfile.TemporaryDirectory() as cache:
-        cold = startup(cache)
-        warm = [startup(cache) for _ in range(3)]
-    result = {"machine": machine(), "case": cases[0],
-              "startup_s": {"cold_cache": cold, "warm_cache_median": statistics.median(warm)},
-              "sizes": []}
+         cases=("taylor_green",), compare_path=None, threads=None, startup_times=True):
+    if threads:
+        import numba
+        numba.set_num_threads(int(threads))
+    startup_s = None
+    if startup_times:
+        with tempfile.TemporaryDirectory() as cache:
+            cold = startup(cache)
+            warm = [startup(cache) for _ in range(3)]
+        startup_s = {"cold_cache": cold, "warm_cache_median": statistics.median(warm)}
+    result = {"machine": machine(), "case": cases[0], "startup_s": startup_s, "sizes": []}
     for case in cases:
         rows = []
         for n in sizes:
@@ -119,6 +140,9 @@ def main(sizes=(10000, 40000, 160000), steps=5, repeats=3, json_path=None,
         result["scaling_exponent"] = result["scaling_exponent_by_case"][cases[0]]
     text = json.dumps(result, indent=2)
     print(text)
+    if compare_path:
+        with open(compare_path) as f:
+            print(compare(result, json.load(f)))
     if json_path:
         from .output import atomic_write_bytes
         atomic_write_bytes(json_path, (text + "\n").encode())

@@ -70,7 +70,11 @@ def main(argv=None):
     b.add_argument("--repeats", type=int, default=3)
     b.add_argument("--json", default=None, help="also write the JSON here")
     b.add_argument("--cases", default="taylor_green",
-                   help="comma-separated: taylor_green, laplace (density ratio 10)")
+                   help="comma-separated: taylor_green, laplace (density ratio 10), ehd_drop")
+    b.add_argument("--compare", default=None, metavar="OLD.json",
+                   help="print new/old ratios against an earlier --json result")
+    b.add_argument("--threads", type=int, default=None, help="numba threads")
+    b.add_argument("--quick", action="store_true", help="one small size, 3 steps x 2, no start-up timing")
     sw = sub.add_parser("sweep", help="run the cartesian product of --grid values")
     sw.add_argument("case")
     sw.add_argument("--grid", action="append", metavar="KEY=v1,v2,...", default=[])
@@ -130,8 +134,15 @@ def main(argv=None):
             for c in cases:
                 if c not in BENCH_CASES:
                     raise ConfigError(f"--cases: {c!r} not in {sorted(BENCH_CASES)}")
-            return bench_main([int(s) for s in args.sizes.split(",")], args.steps,
-                              args.repeats, args.json, cases)
+            sizes = [int(s) for s in args.sizes.split(",")]
+            steps, repeats = args.steps, args.repeats
+            if args.quick:
+                sizes, steps, repeats = [4000], 3, 2
+            if args.threads is not None and args.threads < 1:
+                raise ConfigError(f"--threads {args.threads}: must be >= 1")
+            return bench_main(sizes, steps, repeats, args.json, cases,
+                              compare_path=args.compare, threads=args.threads,
+                              startup_times=not args.quick)
         if args.cmd == "sweep":
             import datetime
             from .sweep import parse_grid, run_sweep

@@ -101,3 +101,17 @@ def test_validate_quick_writes_the_report(tmp_path):
         assert f"## {case}: ok" in md, case
     assert "data:image/png;base64," in html_text
     assert "| E_error |" in md and "| rel_error |" in md
+
+
+def test_bench_quick_json_and_compare(tmp_path, capsys):
+    import json
+    from sphehd.cli import main
+    out = tmp_path / "b.json"
+    assert main(["bench", "--quick", "--cases", "ehd_drop", "--json", str(out)]) == 0
+    res = json.loads(out.read_text())
+    row = res["sizes"][0]
+    assert row["case"] == "ehd_drop" and row["iterations_median"]["potential"] >= 0
+    assert set(row["iterations_median"]) == {"potential", "ppe"}
+    capsys.readouterr()
+    assert main(["bench", "--quick", "--cases", "ehd_drop", "--compare", str(out)]) == 0
+    assert "ehd_drop" in capsys.readouterr().out.split("# ratios")[1]
