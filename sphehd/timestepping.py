@@ -90,6 +90,11 @@ def projection_step(model, dt: float, limiter: str) -> StepInfo:
             if hasattr(term, "acceleration"):
                 acc += term.acceleration(model, ctx)
         v_star = p.v + dt * acc
+    for term in model.terms:
+        if model.numerics.viscous_implicit and hasattr(term, "implicit_step"):
+            with model.timer("viscous_implicit"):
+                v_star, infos = term.implicit_step(model, ctx, v_star, dt)
+            solves.extend(infos)
     # 5. pressure Poisson equation
     with model.timer("assembly"):
         A, b, pmap_parts, _ = pressure.assemble_ppe(model, ctx, v_star, dt)

@@ -23,6 +23,14 @@ the term on the light side (TC1 rise velocity at t = 0.5: +9.5 % against +0.3 % 
 only where mu varies (SPEC 2 asks to measure both on Hysing TC1).
 
 Time-step bound (SPEC 5): dt <= 0.125 h^2 min(rho/mu) (Morris, Fox & Zhu 1997).
+
+``numerics.viscous_implicit``: the div(mu grad v) part is taken by backward Euler, one SPD
+Helmholtz system per velocity component, (V rho / dt) v* - V L(v*; mu) = (V rho / dt)
+v_pred, with the velocity ghosts folded in (no-slip, free-slip and moving walls) and the
+operator scaled by the median renormalisation factor of the explicit one (as the implicit
+heat step); solved by CG + AMG through :func:`sphehd.linalg.solve`. It removes the viscous
+bound for ``viscous_form = "hu_adams"``; the extra grad(mu).grad(v)^T term of the full
+forms stays explicit and keeps its bound 0.125 h^2 min(rho)/max(mu).
 """
 from __future__ import annotations
 
@@ -34,11 +42,18 @@ from .. import operators as ops
 class Viscosity:
     name = "viscous"
 
+    def __init__(self):
+        from ..linalg import LinearSolver
+        self.solver = LinearSolver("viscous", method="cg", rtol=1e-8)   # implicit mode only
+
     def acceleration(self, model, ctx):
         nl = ctx.nl
-        lap = ops.laplacian(nl.ptr, nl.col, nl.r, nl.dwdr, ctx.v_all, ctx.vol_all,
-                            ctx.mu_all, nl.n, model.dim, True)
-        acc = lap / ctx.rho_all[: nl.n, None]
+        if model.numerics.viscous_implicit:
+            acc = np.zeros((nl.n, model.dim))
+        else:
+            lap = ops.laplacian(nl.ptr, nl.col, nl.r, nl.dwdr, ctx.v_all, ctx.vol_all,
+                                ctx.mu_all, nl.n, model.dim, True)
+            acc = lap / ctx.rho_all[: nl.n, None]
         form = model.numerics.viscous_form
         if form in ("full", "full_weighted") and len(model.fluids) > 1:
             if form == "full":
@@ -63,7 +78,40 @@ class Viscosity:
                 acc += extra
         return acc
 
+    def implicit_step(self, model, ctx, v_pred, dt):
+        """Backward-Euler viscous step of the predicted velocity; returns (v*, [infos])."""
+        import scipy.sparse as sp
+
+        from ..linalg import csr_from_arrays
+        nl = ctx.nl
+        n = nl.n
+        p = model.particles
+        scale = float(np.median(ops.moment_ratio(nl.ptr, nl.col, nl.r, nl.dwdr, ctx.vol_all,
+                                                 n, model.dim)))
+        diag = p.vol * p.rho / dt
+        out = np.empty_like(v_pred)
+        infos = []
+        for c in range(model.dim):
+            sign_all = np.concatenate([np.ones(n), ctx.vsign[:, c]])
+            off_all = np.concatenate([np.zeros(n), ctx.voff[:, c]])
+            data, indices, indptr, extra = ops.assemble_laplacian(
+                nl.ptr, nl.col, nl.r, nl.dwdr, ctx.vol_all, ctx.mu_all, ctx.src_all, sign_all,
+                off_all, n)
+            A = csr_from_arrays(data * scale, indices, indptr, n) + sp.diags(diag, format="csr")
+            b = diag * v_pred[:, c] - extra * scale
+            # one solver (and hierarchy) for all components: the matrix is the same
+            x, info = self.solver.solve(A, b, x0=v_pred[:, c],
+                                        b_scale=float(np.linalg.norm(b)))
+            out[:, c] = x
+            infos.append(info)
+        return out, infos
+
     def max_dt(self, model):
+        if model.numerics.viscous_implicit:
+            if model.numerics.viscous_form == "hu_adams" or len(model.fluids) == 1:
+                return np.inf, "viscous"
+            return model.numerics.c_visc * model.h**2 * min(f.rho for f in model.fluids) / \
+                max(f.mu for f in model.fluids), "viscous(explicit part)"
         mu = model.prop("mu")
         rho = model.particles.rho if model.particles.rho.any() else model.prop("rho")
         pos = mu > 0
