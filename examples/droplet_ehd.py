@@ -3,7 +3,7 @@ leaky-dielectric stresses deform it while the Marangoni stresses from the heated
 pull it along; or (``--case ehd_drop``) the isothermal SD1-SD5 drops of SPEC V3 against
 the Basilisk reference and 2D small-deformation theory.
 
-    python examples/droplet_ehd.py                      # V8 case 1 at 40 x 40, t = 2 s (a few minutes)
+    python examples/droplet_ehd.py                      # V8 case 1 at 40 x 40 to t = 1 s (1-2 minutes)
     python examples/droplet_ehd.py --tc-case 3 --resolution 60 --t-end 4
     python examples/droplet_ehd.py --case ehd_drop --preset sd4 --resolution 120
     python examples/droplet_ehd.py --case ehd_drop --runs runs/sd1-120 --out sd1.png
@@ -37,7 +37,7 @@ def main():
     ap.add_argument("--resolution", type=int, default=None,
                     help="particles across the box (default 40 for ehd_tc, 80 for ehd_drop)")
     ap.add_argument("--t-end", type=float, default=None,
-                    help="end time in s (default 2 for ehd_tc, 150 for ehd_drop)")
+                    help="end time in s (default 1 for ehd_tc, 150 for ehd_drop)")
     ap.add_argument("--E0", type=float, default=1.0)
     ap.add_argument("--snapshot-dt", type=float, default=0.0)
     ap.add_argument("--runs", nargs="*", default=None)
@@ -100,7 +100,7 @@ def coupled(args):
         res = args.resolution or 40
         out = Path("runs") / f"droplet_ehd-tc{args.tc_case}-{res}"
         run_case("ehd_tc", {"case": args.tc_case, "resolution": res,
-                            "t_end": args.t_end or 2.0}, out=out, overwrite=True,
+                            "t_end": args.t_end or 1.0}, out=out, overwrite=True,
                  snapshot_dt=args.snapshot_dt)
         runs = [out]
     run = sphehd.load(runs[-1])
