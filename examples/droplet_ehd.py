@@ -115,7 +115,7 @@ def coupled(args):
     a1.set_title(f"V8 case {met['params']['case']}: status {met['status']}")
     plotting.plot_particles(a2, final, "T", cmap="coolwarm")
     c = np.mean(final["x"][final["phase"] == 1], axis=0)
-    win = (c - 2.5 * R, c + 2.5 * R)
+    win = (np.maximum(c - 2.5 * R, 0.0), np.minimum(c + 2.5 * R, L))
     plotting.plot_streamlines(a2, final, window=win, density=0.8)
     plotting.plot_interface(a2, final, window=win, colors="k", linewidths=1.5)
     a2.set_xlim(win[0][0], win[1][0])
