@@ -131,3 +131,14 @@ and its D swung between -0.026 and +0.040; SD4 at E0 = 0.25 blew up at t = 150 s
 dead-band density term removes them (SD1 at E0 = 0.5: D within 0.011-0.018 to t = 268 s,
 theory 0.0153). Neither is the default: shift_alpha = 0.2 wrecks the CFL-limited
 Taylor-Green case (decay-rate error 315 %)."""
+
+
+def drop_particles(lo, hi, dx, center, R, inside=None):
+    """Particles at rest filling [lo, hi] on a lattice of spacing dx, with rings around a
+    drop of radius R at ``center`` (:func:`ring_lattice`, the interface between two rings)
+    and phase 1 inside it (or where ``inside(x)`` is true, e.g. an ellipse)."""
+    center = np.asarray(center, float)
+    x = ring_lattice(lo, hi, dx, center, R + 4 * dx, r_interface=R)
+    mask = inside(x) if inside is not None else np.linalg.norm(x - center, axis=1) < R
+    return Particles(x=x, v=np.zeros_like(x), m=np.ones(len(x)), phase=mask.astype(np.int32),
+                     id=np.arange(len(x)))

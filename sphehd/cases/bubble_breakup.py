@@ -28,8 +28,7 @@ from ..physics import Gravity, Viscosity
 from ..physics.interface import InterfaceGeometry
 from ..physics.surface_tension import SurfaceTension
 from ..simulation import Simulation
-from ..state import Particles
-from ._common import Tolerance, ring_lattice, tolerance_table_doc
+from ._common import Tolerance, drop_particles, tolerance_table_doc
 
 NAME = "bubble_breakup"
 REFERENCE_LENGTH = "box width 6r"
@@ -61,10 +60,7 @@ def build(p: Params, numerics=None) -> Simulation:
     W, H = 6 * R, 10 * R
     dx = W / p.resolution
     c = np.array([3 * R, 2 * R])
-    x = ring_lattice((0.0, 0.0), (W, H), dx, c, R + 4 * dx, r_interface=R)
-    parts = Particles(x=x, v=np.zeros_like(x), m=np.ones(len(x)),
-                      phase=(np.linalg.norm(x - c, axis=1) < R).astype(np.int32),
-                      id=np.arange(len(x)))
+    parts = drop_particles((0.0, 0.0), (W, H), dx, c, R)
     fluids = [Fluid(rho=1000.0, mu=2.828), Fluid(rho=1.0, mu=0.2828)]
     model = Model(parts, Box((0.0, 0.0), (W, H)), dx, fluids,
                   [Viscosity(), SurfaceTension(20.0), Gravity((0.0, -G))],

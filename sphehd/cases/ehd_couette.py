@@ -44,8 +44,7 @@ from ..physics.electric import ElectricField
 from ..physics.interface import InterfaceGeometry
 from ..physics.surface_tension import SurfaceTension
 from ..simulation import Simulation
-from ..state import Particles
-from ._common import SLOW_FLOW_SHIFT, SLOW_FLOW_SHIFT_REASON, Tolerance, ring_lattice, tolerance_table_doc
+from ._common import SLOW_FLOW_SHIFT, SLOW_FLOW_SHIFT_REASON, Tolerance, drop_particles, tolerance_table_doc
 
 NAME = "ehd_couette"
 REFERENCE_LENGTH = "gap 4 r"
@@ -96,12 +95,8 @@ def build(p: Params, numerics=None) -> Simulation:
     W = 16 * p.r
     dx = H / p.resolution
     c = np.array([W / 2, H / 2])
-    x = ring_lattice((0.0, 0.0), (W, H), dx, c, p.r + 4 * dx, r_interface=p.r)
-    v = np.zeros_like(x)
-    v[:, 0] = p.U0 * (x[:, 1] / H - 0.5)
-    parts = Particles(x=x, v=v, m=np.ones(len(x)),
-                      phase=(np.linalg.norm(x - c, axis=1) < p.r).astype(np.int32),
-                      id=np.arange(len(x)))
+    parts = drop_particles((0.0, 0.0), (W, H), dx, c, p.r)
+    parts.v[:, 0] = p.U0 * (parts.x[:, 1] / H - 0.5)
     box = Box((0.0, 0.0), (W, H), {"x-": "periodic", "x+": "periodic"})
     eb = eps_b(p)
     fluids = [Fluid(rho=p.rho, mu=p.mu, eps=eb, cond=p.cond_b),

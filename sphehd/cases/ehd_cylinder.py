@@ -28,8 +28,7 @@ from ..model import Model
 from ..params import ConfigError, param
 from ..physics.electric import ElectricField
 from ..simulation import Simulation
-from ..state import Particles
-from ._common import Tolerance, ring_lattice, tolerance_table_doc
+from ._common import Tolerance, drop_particles, tolerance_table_doc
 
 NAME = "ehd_cylinder"
 REFERENCE_LENGTH = "box side L"
@@ -61,10 +60,7 @@ def build(p: Params, numerics=None) -> Simulation:
     L = p.L_over_a * p.a
     dx = L / p.resolution
     c = np.array([L / 2, L / 2])
-    x = ring_lattice((0.0, 0.0), (L, L), dx, c, p.a + 4 * dx, r_interface=p.a)
-    parts = Particles(x=x, v=np.zeros_like(x), m=np.ones(len(x)),
-                      phase=(np.linalg.norm(x - c, axis=1) < p.a).astype(np.int32),
-                      id=np.arange(len(x)))
+    parts = drop_particles((0.0, 0.0), (L, L), dx, c, p.a)
     fluids = [Fluid(rho=1.0, mu=1.0, eps=1.0, cond=1.0),
               Fluid(rho=1.0, mu=1.0, eps=1.0, cond=p.R_ratio)]
     el = ElectricField({"y-": ScalarBC("dirichlet", p.E0 * L / 2),

@@ -56,8 +56,7 @@ from ..physics.electric import ElectricField
 from ..physics.interface import InterfaceGeometry
 from ..physics.surface_tension import SurfaceTension
 from ..simulation import Simulation
-from ..state import Particles
-from ._common import SLOW_FLOW_SHIFT, SLOW_FLOW_SHIFT_REASON, Tolerance, ring_lattice, tolerance_table_doc
+from ._common import SLOW_FLOW_SHIFT, SLOW_FLOW_SHIFT_REASON, Tolerance, drop_particles, tolerance_table_doc
 
 NAME = "ehd_drop"
 REFERENCE_LENGTH = "box side L"
@@ -209,12 +208,12 @@ def build(p: Params, numerics=None) -> Simulation:
     dx = L / p.resolution
     n_side = int(round(L / dx))
     c = np.array([L / 2, L / 2])
-    x = ring_lattice((0.0, 0.0), (L, L), dx, c, p.R_drop + 4 * dx, r_interface=p.R_drop)
     k = np.sqrt((1 + p.D0) / (1 - p.D0))      # semi-axes a/k across, a k along the field
-    rel = x - c
-    inside = (rel[:, 0] * k / p.R_drop) ** 2 + (rel[:, 1] / (k * p.R_drop)) ** 2 < 1.0
-    parts = Particles(x=x, v=np.zeros_like(x), m=np.ones(len(x)),
-                      phase=inside.astype(np.int32), id=np.arange(len(x)))
+
+    def ellipse(x):
+        rel = x - c
+        return (rel[:, 0] * k / p.R_drop) ** 2 + (rel[:, 1] / (k * p.R_drop)) ** 2 < 1.0
+    parts = drop_particles((0.0, 0.0), (L, L), dx, c, p.R_drop, inside=ellipse)
     box = Box((0.0, 0.0), (L, L))
     pres = {"y+": ScalarBC("dirichlet", 0.0)} if p.pressure_bc == "dirichlet_top" else {}
     fluids = [Fluid(rho=p.rho_b, mu=p.mu_b, eps=eps_b, cond=cond_b),

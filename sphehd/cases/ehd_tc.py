@@ -46,8 +46,7 @@ from ..physics.interface import InterfaceGeometry
 from ..physics.marangoni import Marangoni
 from ..physics.surface_tension import SurfaceTension
 from ..simulation import Simulation
-from ..state import Particles
-from ._common import SLOW_FLOW_SHIFT, SLOW_FLOW_SHIFT_REASON, Tolerance, ring_lattice, tolerance_table_doc
+from ._common import SLOW_FLOW_SHIFT, SLOW_FLOW_SHIFT_REASON, Tolerance, drop_particles, tolerance_table_doc
 
 NAME = "ehd_tc"
 REFERENCE_LENGTH = "box side L"
@@ -108,11 +107,8 @@ def build(p: Params, numerics=None) -> Simulation:
     L = p.L
     dx = L / p.resolution
     c = np.array([L / 2, L / 2])
-    x = ring_lattice((0.0, 0.0), (L, L), dx, c, p.R_drop + 4 * dx, r_interface=p.R_drop)
-    parts = Particles(x=x, v=np.zeros_like(x), m=np.ones(len(x)),
-                      phase=(np.linalg.norm(x - c, axis=1) < p.R_drop).astype(np.int32),
-                      id=np.arange(len(x)))
-    parts.fields["T"] = np.full(len(x), p.T_bottom)
+    parts = drop_particles((0.0, 0.0), (L, L), dx, c, p.R_drop)
+    parts.fields["T"] = np.full(parts.n, p.T_bottom)
     fluids = [Fluid(rho=500.0, mu=0.24, k=2.4e-6, cp=1e-4, eps=eps_b, cond=cond_b),
               Fluid(rho=250.0, mu=0.12, k=1.2e-6, cp=5e-5, eps=eps_d, cond=cond_d)]
     heat = HeatConduction({"y-": ScalarBC("dirichlet", p.T_bottom),

@@ -29,8 +29,7 @@ from ..physics import Gravity, Viscosity
 from ..physics.interface import InterfaceGeometry
 from ..physics.surface_tension import SurfaceTension
 from ..simulation import Simulation
-from ..state import Particles
-from ._common import Tolerance, ring_lattice, tolerance_table_doc
+from ._common import Tolerance, drop_particles, tolerance_table_doc
 
 NAME = "hysing"
 REFERENCE_LENGTH = "box width"
@@ -72,10 +71,7 @@ def build(p: Params, numerics=None) -> Simulation:
     c = CASES[p.test_case]
     dx = 1.0 / p.resolution
     center = np.array([0.5, 0.5])
-    x = ring_lattice((0.0, 0.0), (1.0, 2.0), dx, center, 0.25 + 4 * dx, r_interface=0.25)
-    parts = Particles(x=x, v=np.zeros_like(x), m=np.ones(len(x)),
-                      phase=(np.linalg.norm(x - center, axis=1) < 0.25).astype(np.int32),
-                      id=np.arange(len(x)))
+    parts = drop_particles((0.0, 0.0), (1.0, 2.0), dx, center, 0.25)
     box = Box((0.0, 0.0), (1.0, 2.0))
     bcs = FieldBCs(velocity={"x-": VelocityBC("free_slip"), "x+": VelocityBC("free_slip"),
                              "y-": VelocityBC("no_slip"), "y+": VelocityBC("no_slip")})

@@ -44,8 +44,7 @@ from ..physics.interface import InterfaceGeometry
 from ..physics.marangoni import Marangoni
 from ..physics.surface_tension import SurfaceTension
 from ..simulation import Simulation
-from ..state import Particles
-from ._common import SLOW_FLOW_SHIFT, SLOW_FLOW_SHIFT_REASON, Tolerance, ring_lattice, tolerance_table_doc
+from ._common import SLOW_FLOW_SHIFT, SLOW_FLOW_SHIFT_REASON, Tolerance, drop_particles, tolerance_table_doc
 
 NAME = "tc_migration"
 REFERENCE_LENGTH = "box side"
@@ -119,11 +118,8 @@ def build(p: Params, numerics=None) -> Simulation:
     dx = Lb / p.resolution
     lo, hi = (-Lb / 2, -Lb / 2), (Lb / 2, Lb / 2)
     c = np.zeros(2)
-    x = ring_lattice(lo, hi, dx, c, p.a + 4 * dx, r_interface=p.a)
-    parts = Particles(x=x, v=np.zeros_like(x), m=np.ones(len(x)),
-                      phase=(np.linalg.norm(x, axis=1) < p.a).astype(np.int32),
-                      id=np.arange(len(x)))
-    parts.fields["T"] = p.T_center + p.gradT * x[:, 1]
+    parts = drop_particles(lo, hi, dx, c, p.a)
+    parts.fields["T"] = p.T_center + p.gradT * parts.x[:, 1]
     heat = HeatConduction({"y-": ScalarBC("dirichlet", p.T_center - p.gradT * Lb / 2),
                            "y+": ScalarBC("dirichlet", p.T_center + p.gradT * Lb / 2)},
                           implicit=numerics.heat_implicit)
