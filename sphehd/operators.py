@@ -111,9 +111,37 @@ def correction_matrices(ptr, col, dx, r, dwdr, vol_all, n):
     return out
 
 
-@njit(parallel=True, cache=True)
 def gradient(ptr, col, dx, r, dwdr, f_all, vol_all, n, Linv, use_corr):
     """Difference gradient of the scalar ``f_all``; shape (n, dim)."""
+    if dx.shape[1] == 2:
+        return _gradient_2d(ptr, col, dx, r, dwdr, f_all, vol_all, n, Linv, use_corr)
+    return _gradient_nd(ptr, col, dx, r, dwdr, f_all, vol_all, n, Linv, use_corr)
+
+
+@njit(parallel=True, cache=True)
+def _gradient_2d(ptr, col, dx, r, dwdr, f_all, vol_all, n, Linv, use_corr):
+    """2D path of :func:`gradient`: scalar accumulators, the same sums in the same order."""
+    out = np.zeros((n, 2))
+    for i in prange(n):
+        g0 = 0.0
+        g1 = 0.0
+        fi = f_all[i]
+        for k in range(ptr[i], ptr[i + 1]):
+            j = col[k]
+            f = vol_all[j] * (f_all[j] - fi) * dwdr[k] / r[k]
+            g0 += f * dx[k, 0]
+            g1 += f * dx[k, 1]
+        if use_corr:
+            out[i, 0] = Linv[i, 0, 0] * g0 + Linv[i, 0, 1] * g1
+            out[i, 1] = Linv[i, 1, 0] * g0 + Linv[i, 1, 1] * g1
+        else:
+            out[i, 0] = g0
+            out[i, 1] = g1
+    return out
+
+
+@njit(parallel=True, cache=True)
+def _gradient_nd(ptr, col, dx, r, dwdr, f_all, vol_all, n, Linv, use_corr):
     dim = dx.shape[1]
     out = np.zeros((n, dim))
     for i in prange(n):
@@ -127,9 +155,44 @@ def gradient(ptr, col, dx, r, dwdr, f_all, vol_all, n, Linv, use_corr):
     return out
 
 
-@njit(parallel=True, cache=True)
 def divergence(ptr, col, dx, r, dwdr, v_all, vol_all, n, Linv, use_corr):
     """Difference divergence of the vector field ``v_all`` (n_all, dim); shape (n,)."""
+    if dx.shape[1] == 2:
+        return _divergence_2d(ptr, col, dx, r, dwdr, v_all, vol_all, n, Linv, use_corr)
+    return _divergence_nd(ptr, col, dx, r, dwdr, v_all, vol_all, n, Linv, use_corr)
+
+
+@njit(parallel=True, cache=True)
+def _divergence_2d(ptr, col, dx, r, dwdr, v_all, vol_all, n, Linv, use_corr):
+    """2D path of :func:`divergence`: scalar accumulators, the same sums in the same order."""
+    out = np.zeros(n)
+    for i in prange(n):
+        g00 = 0.0
+        g01 = 0.0
+        g10 = 0.0
+        g11 = 0.0
+        vi0 = v_all[i, 0]
+        vi1 = v_all[i, 1]
+        for k in range(ptr[i], ptr[i + 1]):
+            j = col[k]
+            f = vol_all[j] * dwdr[k] / r[k]
+            d0 = v_all[j, 0] - vi0
+            d1 = v_all[j, 1] - vi1
+            g00 += f * dx[k, 0] * d0
+            g01 += f * dx[k, 0] * d1
+            g10 += f * dx[k, 1] * d0
+            g11 += f * dx[k, 1] * d1
+        if use_corr:
+            # sum_a sum_b Linv[a, b] G[b, a], a then b
+            out[i] = Linv[i, 0, 0] * g00 + Linv[i, 0, 1] * g10 + Linv[i, 1, 0] * g01 \
+                + Linv[i, 1, 1] * g11
+        else:
+            out[i] = g00 + g11
+    return out
+
+
+@njit(parallel=True, cache=True)
+def _divergence_nd(ptr, col, dx, r, dwdr, v_all, vol_all, n, Linv, use_corr):
     dim = dx.shape[1]
     out = np.zeros(n)
     for i in prange(n):

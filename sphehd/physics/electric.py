@@ -65,9 +65,65 @@ def maxwell_stress(E_all, eps_all):
 
 
 @njit(parallel=True, cache=True)
+def _stress_divergence_2d(ptr, col, dx, r, dwdr, T_all, vol_all, rho_all, n, Linv, balanced):
+    """2D path of :func:`stress_divergence` with scalar accumulators (no per-particle
+    array): the same sums in the same order, about twice as fast."""
+    out = np.zeros((n, 2))
+    for i in prange(n):
+        vi2 = vol_all[i] * vol_all[i]
+        t00 = T_all[i, 0, 0]
+        t01 = T_all[i, 0, 1]
+        t10 = T_all[i, 1, 0]
+        t11 = T_all[i, 1, 1]
+        g000 = 0.0
+        g001 = 0.0
+        g010 = 0.0
+        g011 = 0.0
+        g100 = 0.0
+        g101 = 0.0
+        g110 = 0.0
+        g111 = 0.0
+        for k in range(ptr[i], ptr[i + 1]):
+            j = col[k]
+            if balanced:
+                wgt = (vi2 + vol_all[j] * vol_all[j]) / (vol_all[i] * (rho_all[i] + rho_all[j]))
+            else:
+                wgt = vol_all[j] / rho_all[i]
+            f = wgt * dwdr[k] / r[k]
+            d00 = T_all[j, 0, 0] - t00
+            d01 = T_all[j, 0, 1] - t01
+            d10 = T_all[j, 1, 0] - t10
+            d11 = T_all[j, 1, 1] - t11
+            f0 = f * dx[k, 0]
+            f1 = f * dx[k, 1]
+            g000 += f0 * d00
+            g001 += f0 * d01
+            g010 += f0 * d10
+            g011 += f0 * d11
+            g100 += f1 * d00
+            g101 += f1 * d01
+            g110 += f1 * d10
+            g111 += f1 * d11
+        # out_a = sum_b sum_c Linv[b, c] G[c, a, b], in the generic loop order (b, then c)
+        out[i, 0] = (Linv[i, 0, 0] * g000 + Linv[i, 0, 1] * g100) \
+            + Linv[i, 1, 0] * g001 + Linv[i, 1, 1] * g101
+        out[i, 1] = (Linv[i, 0, 0] * g010 + Linv[i, 0, 1] * g110) \
+            + Linv[i, 1, 0] * g011 + Linv[i, 1, 1] * g111
+    return out
+
+
 def stress_divergence(ptr, col, dx, r, dwdr, T_all, vol_all, rho_all, n, Linv, balanced):
     """Acceleration (div T)_i / rho_i, shape (n, dim), in the stress or balanced form
     (module docstring); Bonet-Lok corrected."""
+    if dx.shape[1] == 2:
+        return _stress_divergence_2d(ptr, col, dx, r, dwdr, T_all, vol_all, rho_all, n, Linv,
+                                     balanced)
+    return _stress_divergence_nd(ptr, col, dx, r, dwdr, T_all, vol_all, rho_all, n, Linv,
+                                 balanced)
+
+
+@njit(parallel=True, cache=True)
+def _stress_divergence_nd(ptr, col, dx, r, dwdr, T_all, vol_all, rho_all, n, Linv, balanced):
     dim = dx.shape[1]
     out = np.zeros((n, dim))
     for i in prange(n):
