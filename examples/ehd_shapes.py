@@ -30,7 +30,7 @@ def main():
         run = sphehd.load(rd)
         met, final = run["metrics"], run["final"]
         a = met["params"]["R_drop"]
-        c = np.array([met["params"]["L_over_R"] * a / 2] * 2)
+        c = np.mean(final["x"][final["phase"] == 1], axis=0)      # follows a drifting drop
         win = (c - 1.6 * a, c + 1.6 * a)
         plotting.plot_streamlines(ax, final, window=win, density=0.9)
         plotting.plot_interface(ax, final, window=win, colors="C3", linewidths=1.6)
@@ -43,14 +43,16 @@ def main():
         ax.set_yticks([])
         m = met["metrics"] or {}
         ref = met["reference"].get("D_basilisk")
-        title = f"{met['params']['preset'].upper()}  D = {m.get('D', float('nan')):.3f}"
+        title = f"{met['params']['preset'].upper()}  D = {m.get('D', float('nan')):.3f}" \
+            if met["status"] == "ok" else \
+            f"{met['params']['preset'].upper()} failed at t = {met['sim_time']:.0f} s"
         if ref:
             title += f"\n(Basilisk {ref:.3f})"
         ax.set_title(title, fontsize=9)
     fig.suptitle("field vertical; resolution "
                  f"{sphehd.load(args.runs[0])['metrics']['params']['resolution']}", fontsize=9)
     fig.tight_layout()
-    fig.savefig(args.out, dpi=100)
+    fig.savefig(args.out, dpi=75)
     print(f"figure: {Path(args.out)}")
 
 
