@@ -352,6 +352,26 @@ def assemble_laplacian(ptr, col, r, dwdr, vol_all, a_all, src_all, sign_all, off
     return data, indices, indptr, rhs_extra
 
 
+def backward_euler_system(nl, vol_all, a_all, src_all, ghost_sign, ghost_offset, diag, dim):
+    """(A, extra) of the backward-Euler Helmholtz system diag f - V L(f; a) = rhs with the
+    ghosts of ``f`` (per-ghost ``ghost_sign``, ``ghost_offset``) folded in: A is SPD and the
+    caller's right-hand side is ``diag * f_old - extra``. The operator is scaled by the
+    median of the explicit operator's renormalisation factors (:func:`moment_ratio`), one
+    number so that A stays symmetric (without it the implicit diffusion was 0.8 % slow).
+    Used by the implicit heat and viscous steps."""
+    import scipy.sparse as sp
+
+    from .linalg import csr_from_arrays
+    n = nl.n
+    sign_all = np.concatenate([np.ones(n), ghost_sign])
+    off_all = np.concatenate([np.zeros(n), ghost_offset])
+    data, indices, indptr, extra = assemble_laplacian(nl.ptr, nl.col, nl.r, nl.dwdr, vol_all,
+                                                      a_all, src_all, sign_all, off_all, n)
+    scale = float(np.median(moment_ratio(nl.ptr, nl.col, nl.r, nl.dwdr, vol_all, n, dim)))
+    A = csr_from_arrays(data * scale, indices, indptr, n) + sp.diags(diag, format="csr")
+    return A, extra * scale
+
+
 @njit(parallel=True, cache=True)
 def xu_shift_sum(ptr, col, dx, r, n):
     """sum_j (x_i - x_j) / r_ij^3 over neighbours (Xu, Stansby & Laurence 2009)."""

@@ -150,7 +150,6 @@ def resting_force(model, st, mar, p):
     """|net capillary + Marangoni force| on the resting drop in the initial linear T field,
     over |gamma_T dT/dy| 2 pi a (volumes scaled to tile the box, as marangoni_static)."""
     ctx = model.ctx
-    ctx.pending = {}
     rho = model.particles.rho[:, None]
     f = st.acceleration(model, ctx) * rho + mar.force(model, ctx)
     V = model.particles.vol

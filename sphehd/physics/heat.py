@@ -23,10 +23,8 @@ and the predictor, so the Marangoni force sees T^(n+1).
 from __future__ import annotations
 
 import numpy as np
-import scipy.sparse as sp
-
 from .. import operators as ops
-from ..linalg import LinearSolver, csr_from_arrays
+from ..linalg import LinearSolver
 
 
 class HeatConduction:
@@ -64,19 +62,9 @@ class HeatConduction:
                                     k_all, n, model.dim, True)[:, 0]
                 T_new = T + dt * lap / rhocp
             else:
-                sign_all = np.concatenate([np.ones(n), sgn])
-                off_all = np.concatenate([np.zeros(n), off])
-                data, indices, indptr, extra = ops.assemble_laplacian(
-                    nl.ptr, nl.col, nl.r, nl.dwdr, ctx.vol_all, k_all, ctx.src_all, sign_all,
-                    off_all, n)
-                # the renormalisation of the explicit operator, as one global factor (the
-                # median of the per-row factors) so that the matrix stays symmetric
-                scale = float(np.median(ops.moment_ratio(nl.ptr, nl.col, nl.r, nl.dwdr,
-                                                         ctx.vol_all, n, model.dim)))
-                data = data * scale
-                extra = extra * scale
                 diag = p.vol * rhocp / dt
-                A = csr_from_arrays(data, indices, indptr, n) + sp.diags(diag, format="csr")
+                A, extra = ops.backward_euler_system(nl, ctx.vol_all, k_all, ctx.src_all, sgn,
+                                                     off, diag, model.dim)
                 b = diag * T - extra
                 T_new, info = self.solver.solve(A, b, x0=T, b_scale=float(np.linalg.norm(b)))
         if not np.all(np.isfinite(T_new)):

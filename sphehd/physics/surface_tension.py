@@ -74,8 +74,8 @@ class SurfaceTension:
         if self.gamma_T == 0.0:
             g = np.full(n, self.gamma)
         else:
-            T = ctx.pending.get("T", model.particles.fields["T"]) \
-                if ctx is not None and hasattr(ctx, "pending") else model.particles.fields["T"]
+            # T^(n+1) of this step's thermal stage when it ran, else the particles' T
+            T = getattr(ctx, "pending", {}).get("T", model.particles.fields["T"])
             g = self.gamma + self.gamma_T * (T - self.T0)
         return g[ctx.src_all] if ctx is not None else g
 

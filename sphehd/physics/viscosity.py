@@ -80,26 +80,17 @@ class Viscosity:
 
     def implicit_step(self, model, ctx, v_pred, dt):
         """Backward-Euler viscous step of the predicted velocity; returns (v*, [infos])."""
-        import scipy.sparse as sp
-
-        from ..linalg import csr_from_arrays
-        nl = ctx.nl
-        n = nl.n
         p = model.particles
-        scale = float(np.median(ops.moment_ratio(nl.ptr, nl.col, nl.r, nl.dwdr, ctx.vol_all,
-                                                 n, model.dim)))
         diag = p.vol * p.rho / dt
         out = np.empty_like(v_pred)
         infos = []
         for c in range(model.dim):
-            sign_all = np.concatenate([np.ones(n), ctx.vsign[:, c]])
-            off_all = np.concatenate([np.zeros(n), ctx.voff[:, c]])
-            data, indices, indptr, extra = ops.assemble_laplacian(
-                nl.ptr, nl.col, nl.r, nl.dwdr, ctx.vol_all, ctx.mu_all, ctx.src_all, sign_all,
-                off_all, n)
-            A = csr_from_arrays(data * scale, indices, indptr, n) + sp.diags(diag, format="csr")
-            b = diag * v_pred[:, c] - extra * scale
-            # one solver (and hierarchy) for all components: the matrix is the same
+            A, extra = ops.backward_euler_system(ctx.nl, ctx.vol_all, ctx.mu_all, ctx.src_all,
+                                                 ctx.vsign[:, c], ctx.voff[:, c], diag,
+                                                 model.dim)
+            b = diag * v_pred[:, c] - extra
+            # one solver for the components: their matrices differ only where the ghost
+            # signs do (free-slip walls), so the hierarchy serves as a preconditioner of each
             x, info = self.solver.solve(A, b, x0=v_pred[:, c],
                                         b_scale=float(np.linalg.norm(b)))
             out[:, c] = x
