@@ -8,6 +8,19 @@ import os as _os
 # Set before Numba starts its thread pool; a user's own setting wins.
 _os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
+# OpenBLAS (NumPy's BLAS) starts its own threads for vector reductions; beside Numba's
+# pool they fight for the cores: np.linalg.norm of a 40k vector took 119 us with two
+# OpenBLAS threads and 8 us with one, and pyamg calls it three times per V-cycle. sphehd
+# does no dense linear algebra worth threading, so it asks for one BLAS thread unless the
+# user set OPENBLAS_NUM_THREADS. The environment variable covers NumPy imported after
+# sphehd; threadpoolctl covers a NumPy already loaded (a notebook that imported it first).
+if "OPENBLAS_NUM_THREADS" not in _os.environ:
+    _os.environ["OPENBLAS_NUM_THREADS"] = "1"
+    import sys as _sys
+    if "numpy" in _sys.modules:
+        from threadpoolctl import threadpool_limits as _tl
+        _tl(limits=1, user_api="blas")
+
 __version__ = "0.1.0"
 
 from .params import ConfigError  # noqa: E402

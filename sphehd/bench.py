@@ -44,7 +44,22 @@ BENCH_CASES = {
     "taylor_green": {},
     "laplace": {"rho_d": 100.0},          # two phases, density ratio 10
     "ehd_drop": {},                       # SD1: potential solve + PPE per step
+    "tc_migration": {},                   # heat + Marangoni + PPE per step
 }
+
+
+def _rss_bytes():
+    """Current resident set size (Linux /proc; 0 elsewhere)."""
+    try:
+        with open("/proc/self/statm") as f:
+            return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+    except (OSError, ValueError):
+        return 0
+
+
+def _peak_rss_bytes():
+    import resource
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
 
 
 def time_size(n_target, steps, repeats, case="taylor_green"):
@@ -52,25 +67,36 @@ def time_size(n_target, steps, repeats, case="taylor_green"):
     from .params import resolve
     mod = get_case(case)
     res = max(16, int(round(np.sqrt(n_target))))
+    rss0 = _rss_bytes()
     sim = mod.build(resolve(mod.Params, {"resolution": res, **BENCH_CASES[case]}))
     m = sim.model
-    m.step()                       # warm-up (compilation, AMG setup)
+    first = m.step()               # warm-up (compilation, AMG setup)
     per_step, stages, iters = [], [], []
+    rebuilds = 0
     for _ in range(repeats):
         before = dict(m.timings)
         t0 = time.perf_counter()
         for _ in range(steps):
             info = m.step()
             iters.append({si.name: si.iterations for si in info.solves})
+            rebuilds += sum(si.rebuilt for si in info.solves)
         wall = (time.perf_counter() - t0) / steps
         per_step.append(wall)
         st = {k: (m.timings[k] - before.get(k, 0.0)) / steps for k in m.timings}
         st["python_other"] = wall - sum(st.values())
         stages.append(st)
+    # Rebuilds of the AMG hierarchies are rare (SPEC 4 rule in sphehd.linalg); the
+    # median hides them, the mean over all timed steps does not.
+    setup_first = sum(si.setup_s for si in first.solves)
     med = statistics.median(per_step)
     k = per_step.index(sorted(per_step)[len(per_step) // 2])
+    peak = _peak_rss_bytes()
     return {"particles": m.particles.n, "resolution": res, "steps": steps * repeats,
             "wall_s_per_step_median": med, "wall_s_per_step_all": per_step,
+            "wall_s_per_step_mean": statistics.fmean(per_step),
+            "amg_setup_s_first_step": setup_first,
+            "amg_rebuilds_in_timed_steps": rebuilds,
+            "memory_peak_bytes_per_particle": (peak - rss0) / m.particles.n if peak else None,
             "stage_s_per_step": {k2: round(v, 6) for k2, v in stages[k].items()},
             "ppe_iterations_median": statistics.median(it["ppe"] for it in iters),
             "iterations_median": {name: statistics.median(it[name] for it in iters)
@@ -87,6 +113,112 @@ sim = tg.build(resolve(tg.Params, {"resolution": 40}))
 sim.model.step()
 print(time.time() - t0)
 """
+
+
+def time_size_process(n_target, steps, repeats, case, threads=None):
+    """:func:`time_size` in a fresh process, so that the memory peak belongs to this size
+    alone (peak RSS minus the RSS after the imports)."""
+    env = dict(os.environ)
+    if threads:
+        env["NUMBA_NUM_THREADS"] = str(int(threads))
+    out = subprocess.run([sys.executable, "-m", "sphehd.bench", "--one", case, str(n_target),
+                          str(steps), str(repeats)], env=env, capture_output=True, text=True)
+    if out.returncode != 0:
+        raise RuntimeError(f"bench of {case} at {n_target} failed:\n{out.stderr[-2000:]}")
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+PEER_NOTE = (
+    "Both codes run the Taylor-Green vortex at Re = 100 in a periodic unit box with the "
+    "same particle count, step count and thread count, one PPE solve per step. "
+    "PySPH (its own example, pysph.examples.taylor_green): quintic spline with h = dx "
+    "(support 3 dx, about 28 neighbours); 'isph' assembles the PPE in compiled code and "
+    "solves it with SciPy's unpreconditioned BiCGSTAB on one thread; 'sisph' runs "
+    "Jacobi-type sweeps to a loose tolerance (0.05) inside its compiled kernels; both "
+    "take dt = 0.125 h^2/nu. sphehd: Wendland C2 with h = 1.3 dx (support 2.6 dx, about 21 "
+    "neighbours), mirror-free periodic images, PPE by CG with an AMG V-cycle to rtol "
+    "1e-6, particle shifting; its dt comes from its own CFL/viscous bounds. Rates are "
+    "real particles x steps / time-stepping seconds (no set-up, no compile, no output); "
+    "sphehd's include the AMG rebuild that falls inside the 20 steps. PySPH runs with "
+    "OMP_WAIT_POLICY=passive and OPENBLAS_NUM_THREADS=1 (its README's advice).")
+
+
+def _default_peer_dir():
+    from pathlib import Path
+    env = os.environ.get("SPHEHD_PYSPH_DIR")
+    if env:
+        return Path(env)
+    return Path(__file__).resolve().parents[2] / "shared" / "peers" / "pysph"
+
+
+def _pysph_run(python, peer_dir, workdir, scheme, nx, steps, threads):
+    jpath = os.path.join(workdir, f"tg_{scheme}_{nx}_{threads}.json")
+    env = dict(os.environ, OMP_NUM_THREADS=str(threads), OMP_WAIT_POLICY="passive",
+               OPENBLAS_NUM_THREADS="1", HOME=os.path.join(workdir, "home"))
+    os.makedirs(env["HOME"], exist_ok=True)
+    cmd = [str(python), os.path.join(str(peer_dir), "run_case.py"), "--module",
+           "pysph.examples.taylor_green", "--app", "TaylorGreen", "--json", jpath, "--",
+           "--scheme", scheme, "--nx", str(nx), "--max-steps", str(steps), "--openmp",
+           "--pfreq", "1000000", "-d", os.path.join(workdir, f"out_{scheme}_{nx}")]
+    out = subprocess.run(cmd, cwd=workdir, env=env, capture_output=True, text=True)
+    if out.returncode != 0 or not os.path.exists(jpath):
+        raise RuntimeError(f"PySPH {scheme} nx={nx} failed:\n{(out.stdout + out.stderr)[-1500:]}")
+    with open(jpath) as f:
+        r = json.load(f)
+    n = sum(r["n_real"].values())
+    return {"particles": n, "steps": r["steps"], "loop_s": r["loop_s"], "dt": r["dt"],
+            "particle_steps_per_s": n * r["steps"] / r["loop_s"]}
+
+
+def peer_pysph(sizes=(10000, 40000), steps=20, repeats=3, threads=(1, 2), python=None,
+               peer_dir=None, schemes=("isph", "sisph")):
+    """Side-by-side Taylor-Green throughput of sphehd and PySPH, runs interleaved so
+    that machine load hits both alike. Returns the result dict (also printed)."""
+    peer_dir = _default_peer_dir() if peer_dir is None else peer_dir
+    python = python or os.environ.get("SPHEHD_PYSPH_PYTHON") or \
+        os.path.join(str(peer_dir), ".venv", "bin", "python")
+    if not os.path.exists(os.path.join(str(peer_dir), "run_case.py")):
+        raise FileNotFoundError(f"PySPH peer scripts not found in {peer_dir} "
+                                "(set --peer-dir or SPHEHD_PYSPH_DIR)")
+    if not os.path.exists(str(python)):
+        raise FileNotFoundError(f"no PySPH python at {python}: run the peer's setup.sh, then "
+                                "pass --peer-python or set SPHEHD_PYSPH_PYTHON")
+    rows = []
+    with tempfile.TemporaryDirectory() as work:
+        # compile PySPH's generated code once per scheme (not timed)
+        for sch in schemes:
+            _pysph_run(python, peer_dir, work, sch, 20, 1, 1)
+        for n in sizes:
+            nx = int(round(np.sqrt(n)))
+            for t in threads:
+                runs = {sch: [] for sch in ("sphehd",) + tuple(schemes)}
+                for _ in range(repeats):
+                    r = time_size_process(nx * nx, steps, 1, "taylor_green", threads=t)
+                    runs["sphehd"].append({"particles": r["particles"], "steps": steps,
+                                           "particle_steps_per_s": r["particle_steps_per_s"]})
+                    for sch in schemes:
+                        runs[sch].append(_pysph_run(python, peer_dir, work, sch, nx, steps, t))
+                row = {"nx": nx, "threads": t}
+                for code, rs in runs.items():
+                    row[code] = {"particles": rs[0]["particles"],
+                                 "particle_steps_per_s_median": statistics.median(
+                                     x["particle_steps_per_s"] for x in rs),
+                                 "all": [x["particle_steps_per_s"] for x in rs]}
+                    if "dt" in rs[0]:
+                        row[code]["dt"] = rs[0]["dt"]
+                best = max(schemes, key=lambda k: row[k]["particle_steps_per_s_median"])
+                row["pysph_fastest"] = best
+                row["ratio_vs_fastest_pysph"] = (row["sphehd"]["particle_steps_per_s_median"]
+                                                 / row[best]["particle_steps_per_s_median"])
+                rows.append(row)
+                print(f"# N={nx * nx} threads={t}: sphehd "
+                      f"{row['sphehd']['particle_steps_per_s_median']:.3g} p-steps/s, " +
+                      ", ".join(f"pysph {k} {row[k]['particle_steps_per_s_median']:.3g}"
+                                for k in schemes) +
+                      f"; ratio to {best}: {row['ratio_vs_fastest_pysph']:.2f}",
+                      file=sys.stderr, flush=True)
+    return {"machine": machine(), "steps": steps, "repeats": repeats, "fairness": PEER_NOTE,
+            "rows": rows}
 
 
 def startup(cache_dir):
@@ -128,7 +260,7 @@ def main(sizes=(10000, 40000, 160000), steps=5, repeats=3, json_path=None,
     for case in cases:
         rows = []
         for n in sizes:
-            rows.append(dict(time_size(n, steps, repeats, case), case=case))
+            rows.append(dict(time_size_process(n, steps, repeats, case, threads), case=case))
             print(f"# {case}: {rows[-1]['particles']} particles: "
                   f"{1e3 * rows[-1]['wall_s_per_step_median']:.1f} ms/step", file=sys.stderr)
         result["sizes"].extend(rows)
@@ -150,4 +282,10 @@ def main(sizes=(10000, 40000, 160000), steps=5, repeats=3, json_path=None,
 
 
 if __name__ == "__main__":
+    if len(sys.argv) == 6 and sys.argv[1] == "--one":
+        import importlib
+        importlib.import_module("sphehd.cases")   # imports belong to the baseline
+        _r = time_size(int(sys.argv[3]), int(sys.argv[4]), int(sys.argv[5]), sys.argv[2])
+        print(json.dumps(_r))
+        sys.exit(0)
     sys.exit(main())

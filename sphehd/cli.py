@@ -75,6 +75,13 @@ def main(argv=None):
                    help="print new/old ratios against an earlier --json result")
     b.add_argument("--threads", type=int, default=None, help="numba threads")
     b.add_argument("--quick", action="store_true", help="one small size, 3 steps x 2, no start-up timing")
+    b.add_argument("--peer", default=None, choices=("pysph",),
+                   help="side-by-side Taylor-Green throughput against a peer code")
+    b.add_argument("--peer-python", default=None, metavar="PATH",
+                   help="python of the peer's virtual environment (default: "
+                        "$SPHEHD_PYSPH_PYTHON or PEER_DIR/.venv/bin/python)")
+    b.add_argument("--peer-dir", default=None, metavar="DIR",
+                   help="the peer's scripts (default: $SPHEHD_PYSPH_DIR or ../shared/peers/pysph)")
     sw = sub.add_parser("sweep", help="run the cartesian product of --grid values")
     sw.add_argument("case")
     sw.add_argument("--grid", action="append", metavar="KEY=v1,v2,...", default=[])
@@ -140,6 +147,20 @@ def main(argv=None):
                 sizes, steps, repeats = [4000], 3, 2
             if args.threads is not None and args.threads < 1:
                 raise ConfigError(f"--threads {args.threads}: must be >= 1")
+            if args.peer:
+                import json as _json
+                from .bench import peer_pysph
+                psizes = sizes if args.sizes != "10000,40000,160000" else [10000, 40000]
+                res = peer_pysph(psizes, steps=20 if args.steps == 5 else args.steps,
+                                 repeats=args.repeats,
+                                 threads=(args.threads,) if args.threads else (1, 2),
+                                 python=args.peer_python, peer_dir=args.peer_dir)
+                text = _json.dumps(res, indent=2)
+                print(text)
+                if args.json:
+                    from .output import atomic_write_bytes
+                    atomic_write_bytes(args.json, (text + "\n").encode())
+                return 0
             return bench_main(sizes, steps, repeats, args.json, cases,
                               compare_path=args.compare, threads=args.threads,
                               startup_times=not args.quick)

@@ -2,11 +2,18 @@
 
 Every solve in the code goes through :func:`solve` (DESIGN principle 11). The Krylov
 method (``"bicgstab"`` or ``"cg"``, CG only for SPD systems) is preconditioned by one
-V-cycle of a pyamg hierarchy: smoothed aggregation (``"sa"``, default) or Ruge-Stuben
-(``"rs"``). :class:`LinearSolver` keeps the hierarchy across steps (the number of
+V-cycle of a pyamg hierarchy: Ruge-Stuben (``"rs"``, default) or smoothed aggregation
+(``"sa"``); the cycle and the Krylov method's products run on all cores
+(:mod:`sphehd.amg`). :class:`LinearSolver` keeps the hierarchy across steps (the number of
 unknowns is fixed because ghosts fold into their sources) and rebuilds it when it is
-``max_age`` solves old or when the iteration count rises above ``rebuild_factor`` times
-the count seen right after the last rebuild (plus 2). The matrix the hierarchy was built
+``max_age`` solves old, when the iteration count rises above ``rebuild_factor`` times
+the count seen right after the last rebuild (plus 2), or when the iterations spent above
+that count since the rebuild add up to more than ``rebuild_excess`` (a set-up costs about
+as much as 20 V-cycles at 58k unknowns, so a stale hierarchy is kept while its extra
+iterations cost less than a new one). Slowly moving particles (the drop cases: 4-5
+iterations over 150 steps on one hierarchy) then rebuild rarely and fast flows (Taylor-
+Green: 6 to 16 iterations within 50 steps) often. The rule counts iterations, not
+seconds, so runs and restarts stay reproducible. The matrix the hierarchy was built
 from is part of the solver state, so a restart rebuilds the very same hierarchy.
 
 Singular systems (all-Neumann pressure, SPEC 3): with ``nullspace_constant=True`` the
@@ -22,6 +29,8 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
+
+from .amg import ParallelMatrix, ParallelVCycle
 
 
 class SolverError(RuntimeError):
@@ -63,7 +72,14 @@ def _build_hierarchy(A, amg):
     try:
         if amg == "sa":
             return pyamg.smoothed_aggregation_solver(A, symmetry="symmetric", max_coarse=200)
-        return pyamg.ruge_stuben_solver(A, max_coarse=200)
+        # One forward Gauss-Seidel sweep before and one backward sweep after keep the
+        # V-cycle symmetric (so CG may use it) at half the cost of pyamg's default
+        # symmetric sweeps; measured on the 40k Taylor-Green PPE: 7 CG iterations of
+        # 7 ms against 6 of 10 ms, and against 14 of 8 ms with smoothed aggregation.
+        return pyamg.ruge_stuben_solver(
+            A, max_coarse=200,
+            presmoother=("gauss_seidel", {"sweep": "forward"}),
+            postsmoother=("gauss_seidel", {"sweep": "backward"}))
     finally:
         np.random.set_state(state)
 
@@ -72,7 +88,7 @@ class LinearSolver:
     """A named linear system solved repeatedly (PPE, potential, ...), with AMG reuse."""
 
     def __init__(self, name, method="bicgstab", amg="sa", rtol=1e-8, maxiter=500,
-                 max_age=20, rebuild_factor=1.5):
+                 max_age=200, rebuild_factor=1.5, rebuild_excess=20):
         if method not in ("bicgstab", "cg"):
             raise ValueError(f"solver method {method!r} not in ('bicgstab', 'cg')")
         if amg not in ("sa", "rs"):
@@ -84,6 +100,8 @@ class LinearSolver:
         self.maxiter = maxiter
         self.max_age = max_age
         self.rebuild_factor = rebuild_factor
+        self.rebuild_excess = rebuild_excess
+        self.excess = 0
         self._ml = None
         self._M = None
         self.age = 0
@@ -95,7 +113,7 @@ class LinearSolver:
     # --- state for checkpoints -----------------------------------------------------
     def state(self) -> dict:
         st = {"age": self.age, "base_iters": -1 if self.base_iters is None else self.base_iters,
-              "last_iters": self.last_iters}
+              "last_iters": self.last_iters, "excess": self.excess}
         if self.A_built is not None:
             st.update(A_data=self.A_built.data, A_indices=self.A_built.indices,
                       A_indptr=self.A_built.indptr, A_n=self.A_built.shape[0])
@@ -108,12 +126,13 @@ class LinearSolver:
         b = int(st["base_iters"])
         self.base_iters = None if b < 0 else b
         self.last_iters = int(st["last_iters"])
+        self.excess = int(st.get("excess", 0))
         if "A_data" in st:
             n = int(st["A_n"])
             self.A_built = sp.csr_matrix((st["A_data"], st["A_indices"], st["A_indptr"]),
                                          shape=(n, n))
             self._ml = _build_hierarchy(self.A_built.copy(), self.amg)
-            self._M = self._ml.aspreconditioner(cycle="V")
+            self._M = ParallelVCycle(self._ml)
         self.x_prev = st.get("x_prev")
 
     # --- solve ---------------------------------------------------------------------
@@ -124,6 +143,8 @@ class LinearSolver:
             return True
         if self.base_iters is not None and \
                 self.last_iters > self.rebuild_factor * self.base_iters + 2:
+            return True
+        if self.excess > self.rebuild_excess:
             return True
         return False
 
@@ -155,9 +176,10 @@ def solve(A, b, x0=None, rtol=None, method=None, amg=None, nullspace_constant=Fa
     if solver._needs_rebuild(A):
         solver.A_built = A.copy()
         solver._ml = _build_hierarchy(solver.A_built.copy(), solver.amg)
-        solver._M = solver._ml.aspreconditioner(cycle="V")
+        solver._M = ParallelVCycle(solver._ml)
         solver.age = 0
         solver.base_iters = None
+        solver.excess = 0
         rebuilt = True
     setup_s = time.perf_counter() - t0 if rebuilt else 0.0
     if x0 is None and solver.x_prev is not None and solver.x_prev.shape[0] == n:
@@ -177,10 +199,11 @@ def solve(A, b, x0=None, rtol=None, method=None, amg=None, nullspace_constant=Fa
 
         kw = dict(x0=x0, rtol=solver.rtol, atol=atol, maxiter=solver.maxiter, M=solver._M,
                   callback=cb)
+        Aop = ParallelMatrix(A)
         if solver.method == "cg":
-            x, info = spla.cg(A, b, **kw)
+            x, info = spla.cg(Aop, b, **kw)
         else:
-            x, info = spla.bicgstab(A, b, **kw)
+            x, info = spla.bicgstab(Aop, b, **kw)
         iters = count[0]
         res = float(np.linalg.norm(b - A @ x)) / bnorm
         if not np.all(np.isfinite(x)) or (info != 0 and res * bnorm > 10 * max(solver.rtol * bnorm, atol)):
@@ -198,6 +221,8 @@ def solve(A, b, x0=None, rtol=None, method=None, amg=None, nullspace_constant=Fa
     solver.last_iters = iters
     if rebuilt:
         solver.base_iters = iters
+    elif solver.base_iters is not None:
+        solver.excess += max(0, iters - solver.base_iters)
     solver.x_prev = x.copy()
     return x, SolveInfo(name=solver.name, iterations=iters, residual=res, setup_s=setup_s,
                         solve_s=solve_s, rebuilt=rebuilt)

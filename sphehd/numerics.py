@@ -29,8 +29,9 @@ class Numerics:
                             doc="PPE Krylov method (the scaled PPE matrix is symmetric "
                                 "positive semi-definite, so CG applies; BiCGStab broke down "
                                 "on the singular all-Neumann systems)")
-    amg: str = param("sa", choices=("sa", "rs"), doc="AMG: smoothed aggregation or Ruge-Stuben")
-    amg_max_age: int = param(20, low=1, high=100000, doc="rebuild the AMG hierarchy after N solves")
+    amg: str = param("rs", choices=("sa", "rs"), doc="AMG: smoothed aggregation or Ruge-Stuben")
+    amg_max_age: int = param(200, low=1, high=100000,
+                             doc="rebuild the AMG hierarchy after N solves at the latest")
     density_relax: float = param(0.2, low=0.0, high=1.0,
                                  doc="weight of the density-invariant PPE source "
                                      "(rho0 - rho)/(rho0 dt^2) added to div v*/dt")

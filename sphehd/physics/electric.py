@@ -203,7 +203,7 @@ class ElectricField:
     """
     name = "electric"
 
-    def __init__(self, bcs: dict, mode="leaky", force=True, amg="sa", corner_value=None):
+    def __init__(self, bcs: dict, mode="leaky", force=True, amg=None, corner_value=None):
         if mode not in ("leaky", "perfect"):
             raise ValueError(f"electric mode {mode!r} not in ('leaky', 'perfect')")
         if not any(bc.kind == "dirichlet" for bc in bcs.values()):
@@ -212,7 +212,8 @@ class ElectricField:
         self.corner_value = corner_value
         self.mode = mode
         self.force = force
-        self.solver = LinearSolver("potential", method="cg", amg=amg, rtol=1e-8)
+        self.amg = amg            # None: the model's numerics.amg
+        self.solver = LinearSolver("potential", method="cg", amg=amg or "rs", rtol=1e-8)
         self.last_amax = 0.0
 
     # -- stage 3 ----------------------------------------------------------------------
@@ -231,11 +232,12 @@ class ElectricField:
             off_all = np.concatenate([np.zeros(n), poff])
             data, indices, indptr, extra = ops.assemble_laplacian(
                 nl.ptr, nl.col, nl.r, nl.dwdr, ctx.vol_all, coef[ctx.src_all], ctx.src_all,
-                sign_all, off_all, n)
+                sign_all, off_all, n, cache=nl.patterns)
             A = csr_from_arrays(data, indices, indptr, n)
             b = -extra
         scale = float(np.max(np.abs(poff), initial=0.0)) * float(np.abs(data).max(initial=0.0))
         self.solver.rtol = model.numerics.potential_rtol
+        self.solver.amg = self.amg or model.numerics.amg
         phi, info = self.solver.solve(A, b, b_scale=scale * np.sqrt(n))
         model.timings["potential_amg_setup"] = model.timings.get("potential_amg_setup", 0.0) \
             + info.setup_s

@@ -112,7 +112,8 @@ def assemble_ppe(model, ctx, v_star, dt):
     off_all = np.concatenate([np.zeros(n), poff])
     a_all = 1.0 / ctx.rho_all
     data, indices, indptr, extra = ops.assemble_laplacian(
-        nl.ptr, nl.col, nl.r, nl.dwdr, ctx.vol_all, a_all, ctx.src_all, sign_all, off_all, n)
+        nl.ptr, nl.col, nl.r, nl.dwdr, ctx.vol_all, a_all, ctx.src_all, sign_all, off_all, n,
+        cache=nl.patterns)
     A = csr_from_arrays(data, indices, indptr, n)
     src = div / dt
     relax = model.numerics.density_relax
