@@ -287,48 +287,55 @@ def weighted_gradient(ptr, col, dx, r, dwdr, f_all, vol_all, a_all, n, Linv, use
 def _laplacian_pattern(ptr, col, src_all, n):
     """Sparsity pattern of the folded Laplacian: row i holds i and the sources of its
     neighbours, sorted, without duplicates. Returns (indices, indptr, pos, dpos): entry k
-    of the neighbour list adds into data[pos[k]], the diagonal into data[dpos[i]]."""
+    of the neighbour list adds into data[pos[k]], the diagonal into data[dpos[i]].
+
+    Each row's (source << 16 | slot) keys are insertion-sorted in a scratch buffer of
+    its chunk of rows (one allocation per chunk, not per row)."""
+    nnz = ptr[n]
     rowlen = np.empty(n, dtype=np.int64)
-    tind = np.empty(ptr[n] + n, dtype=np.int64)
-    tloc = np.empty(ptr[n] + n, dtype=np.int64)     # sorted slot -> original slot
-    loc = np.empty(ptr[n] + n, dtype=np.int64)      # original slot -> unique index
-    for i in prange(n):
-        base = ptr[i] + i
-        m = ptr[i + 1] - ptr[i] + 1
-        tind[base] = i
-        tloc[base] = 0
-        for k in range(ptr[i], ptr[i + 1]):
-            tind[base + 1 + k - ptr[i]] = src_all[col[k]]
-            tloc[base + 1 + k - ptr[i]] = 1 + k - ptr[i]
-        # insertion sort of (column, original slot) by column
-        for a in range(base + 1, base + m):
-            c = tind[a]
-            o = tloc[a]
-            b = a - 1
-            while b >= base and tind[b] > c:
-                tind[b + 1] = tind[b]
-                tloc[b + 1] = tloc[b]
-                b -= 1
-            tind[b + 1] = c
-            tloc[b + 1] = o
-        w = 0
-        loc[base + tloc[base]] = 0
-        for a in range(base + 1, base + m):
-            if tind[a] != tind[base + w]:
-                w += 1
-                tind[base + w] = tind[a]
-            loc[base + tloc[a]] = w
-        rowlen[i] = w + 1
+    tcol = np.empty(nnz + n, dtype=np.int32)     # unique columns of row i at ptr[i] + i
+    loc = np.empty(nnz + n, dtype=np.int32)      # slot -> index among the unique columns
+    maxlen = 0
+    for i in range(n):
+        maxlen = max(maxlen, ptr[i + 1] - ptr[i] + 1)
+    if maxlen >= 65536:
+        raise ValueError("more than 65535 neighbours in a row")
+    nchunk = max(1, min(n, 512))
+    for ch in prange(nchunk):
+        keys = np.empty(maxlen, dtype=np.int64)
+        for i in range(ch * n // nchunk, (ch + 1) * n // nchunk):
+            base = ptr[i] + i
+            m = ptr[i + 1] - ptr[i] + 1
+            keys[0] = i << 16
+            for k in range(ptr[i], ptr[i + 1]):
+                keys[1 + k - ptr[i]] = (np.int64(src_all[col[k]]) << 16) | (1 + k - ptr[i])
+            for a in range(1, m):
+                v = keys[a]
+                b = a - 1
+                while b >= 0 and keys[b] > v:
+                    keys[b + 1] = keys[b]
+                    b -= 1
+                keys[b + 1] = v
+            w = 0
+            tcol[base] = keys[0] >> 16
+            loc[base + (keys[0] & 0xFFFF)] = 0
+            for a in range(1, m):
+                c = keys[a] >> 16
+                if c != tcol[base + w]:
+                    w += 1
+                    tcol[base + w] = c
+                loc[base + (keys[a] & 0xFFFF)] = w
+            rowlen[i] = w + 1
     indptr = np.zeros(n + 1, dtype=np.int64)
     for i in range(n):
         indptr[i + 1] = indptr[i] + rowlen[i]
     indices = np.empty(indptr[n], dtype=np.int32)
-    pos = np.empty(ptr[n], dtype=np.int64)
+    pos = np.empty(nnz, dtype=np.uint64)
     dpos = np.empty(n, dtype=np.int64)
     for i in prange(n):
         base = ptr[i] + i
         for a in range(rowlen[i]):
-            indices[indptr[i] + a] = tind[base + a]
+            indices[indptr[i] + a] = tcol[base + a]
         dpos[i] = indptr[i] + loc[base]
         for k in range(ptr[i], ptr[i + 1]):
             pos[k] = indptr[i] + loc[base + 1 + k - ptr[i]]

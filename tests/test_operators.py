@@ -116,3 +116,37 @@ def test_ppe_matrix_symmetric_with_mirror_ghosts():
         lap = ops.laplacian(nl.ptr, nl.col, nl.r, nl.dwdr, f_all, vol_all, a_all, n, 2, False)[:, 0]
         np.testing.assert_allclose(A @ f + extra, -vol_all[:n] * lap, rtol=1e-10,
                                    atol=1e-10 * abs(vol_all[:n] * lap).max())
+
+
+def test_laplacian_pattern_matches_coo_reference():
+    """The shared-pattern assembly equals a scipy COO sum (duplicates from ghosts that
+    share a source, and from ghosts whose source is a neighbour), rows sorted, and the
+    cached pattern gives the same matrix for other coefficients."""
+    import scipy.sparse as sp
+    from sphehd.neighbors import build_neighbors
+    rng = np.random.default_rng(3)
+    n, ng = 2000, 600
+    x = rng.random((n, 2))
+    src = rng.integers(0, n, ng)
+    xg = np.concatenate([x[src[:200]] + 1e-4, rng.random((ng - 200, 2))])
+    x_all = np.concatenate([x, xg])
+    src_all = np.concatenate([np.arange(n), src])
+    nl = build_neighbors(x_all, n, 0.035, 0)
+    vol = rng.random(n + ng) * 1e-3 + 1e-3
+    sg = np.concatenate([np.ones(n), rng.choice([-1.0, 1.0], ng)])
+    off = np.concatenate([np.zeros(n), rng.random(ng)])
+    rows = np.repeat(np.arange(n), np.diff(nl.ptr))
+    j = nl.col.astype(np.int64)
+    for a in (np.ones(n + ng), rng.random(n + ng) + 0.5):
+        data, ind, ptr, extra = ops.assemble_laplacian(nl.ptr, nl.col, nl.r, nl.dwdr, vol, a,
+                                                       src_all, sg, off, n, cache=nl.patterns)
+        A = sp.csr_matrix((data, ind, ptr), shape=(n, n))
+        w = (vol[rows]**2 + vol[j]**2) * 2 * a[rows] * a[j] / (a[rows] + a[j]) * nl.dwdr / nl.r
+        R = sp.coo_matrix((w * sg[j], (rows, src_all[j])), shape=(n, n)).tocsr() \
+            + sp.diags(-np.bincount(rows, w, minlength=n))
+        assert abs(A - R).max() <= 1e-14 * abs(R).max()
+        np.testing.assert_allclose(extra, np.bincount(rows, w * off[j], minlength=n),
+                                   rtol=1e-13, atol=1e-20)
+        assert A.nnz == R.nnz
+        assert all(np.all(np.diff(ind[ptr[i]:ptr[i + 1]]) > 0) for i in range(n))
+    assert "laplacian" in nl.patterns
