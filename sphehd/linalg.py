@@ -102,7 +102,6 @@ class LinearSolver:
         self.rebuild_factor = rebuild_factor
         self.rebuild_excess = rebuild_excess
         self.excess = 0
-        self._ml = None
         self._M = None
         self.age = 0
         self.base_iters = None
@@ -131,13 +130,12 @@ class LinearSolver:
             n = int(st["A_n"])
             self.A_built = sp.csr_matrix((st["A_data"], st["A_indices"], st["A_indptr"]),
                                          shape=(n, n))
-            self._ml = _build_hierarchy(self.A_built.copy(), self.amg)
-            self._M = ParallelVCycle(self._ml)
+            self._M = ParallelVCycle(_build_hierarchy(self.A_built.copy(), self.amg))
         self.x_prev = st.get("x_prev")
 
     # --- solve ---------------------------------------------------------------------
     def _needs_rebuild(self, A):
-        if self._ml is None or self.A_built is None or self.A_built.shape != A.shape:
+        if self._M is None or self.A_built is None or self.A_built.shape != A.shape:
             return True
         if self.age >= self.max_age:
             return True
@@ -175,8 +173,8 @@ def solve(A, b, x0=None, rtol=None, method=None, amg=None, nullspace_constant=Fa
     t0 = time.perf_counter()
     if solver._needs_rebuild(A):
         solver.A_built = A.copy()
-        solver._ml = _build_hierarchy(solver.A_built.copy(), solver.amg)
-        solver._M = ParallelVCycle(solver._ml)
+        # only the cycle's copy of the hierarchy is kept (pyamg's would double the memory)
+        solver._M = ParallelVCycle(_build_hierarchy(solver.A_built.copy(), solver.amg))
         solver.age = 0
         solver.base_iters = None
         solver.excess = 0

@@ -24,7 +24,10 @@ class Numerics:
     dt_max: float = param(0.0, unit="s", low=0.0, doc="upper bound on dt (0: none)")
     shift_alpha: float = param(0.05, low=0.0, high=1.0,
                                doc="Xu (2009) shifting coefficient; 0 disables shifting")
-    ppe_rtol: float = param(1e-6, low=1e-14, high=1e-2, doc="PPE relative tolerance")
+    # 1e-5: Taylor-Green (100) decay-rate error, Laplace (60) dp and hydrostatic (20)
+    # p error agree with 1e-6 to 5+ digits (hydrostatic 2.2e-5 even at 1e-4); one CG
+    # iteration fewer per step.
+    ppe_rtol: float = param(1e-5, low=1e-14, high=1e-2, doc="PPE relative tolerance")
     ppe_method: str = param("cg", choices=("bicgstab", "cg"),
                             doc="PPE Krylov method (the scaled PPE matrix is symmetric "
                                 "positive semi-definite, so CG applies; BiCGStab broke down "

@@ -23,8 +23,10 @@ def test_couette_20():
 
 
 def test_hydrostatic_20():
-    # measured 2.6e-7 at resolution 20 (the ghost pressure carries the hydrostatic jump)
-    assert run("hydrostatic", resolution=20)["metrics"]["p_l2_error"] < 4e-7
+    # The discretisation is exact up to the solve: 2.6e-7 with a tight PPE tolerance (the
+    # ghost pressure carries the hydrostatic jump); 5.1e-6 with the default 1e-5.
+    assert run("hydrostatic", resolution=20, ppe_rtol=1e-8)["metrics"]["p_l2_error"] < 4e-7
+    assert run("hydrostatic", resolution=20)["metrics"]["p_l2_error"] < 5e-3   # SPEC bound
 
 
 def test_taylor_green_50():

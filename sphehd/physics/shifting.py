@@ -30,13 +30,47 @@ def xu_shift(model, ctx, vmax, dt):
 
 
 def correct_fields(model, ctx, dr, fields_all):
-    """psi_i += dr_i . grad psi_i for each (n_all,) array of ``fields_all``; returns them."""
+    """psi_i += dr_i . grad psi_i (corrected gradient) for each (n_all,) array of
+    ``fields_all``; returns them. All fields go through one pass over the neighbour list
+    (three separate gradients took twice as long at 40k particles)."""
     nl = ctx.nl
-    out = []
-    for f_all in fields_all:
-        g = ops.gradient(nl.ptr, nl.col, nl.dx, nl.r, nl.dwdr, f_all, ctx.vol_all, nl.n,
-                         ctx.Linv, True)
-        out.append(f_all[: nl.n] + np.einsum("ij,ij->i", dr, g))
+    F = np.ascontiguousarray(np.stack([np.asarray(f, dtype=np.float64) for f in fields_all]))
+    out = _shift_correct(nl.ptr, nl.col, nl.dx, nl.r, nl.dwdr, F, ctx.vol_all, nl.n,
+                         ctx.Linv, np.ascontiguousarray(dr))
+    return [out[c] for c in range(out.shape[0])]
+
+
+@njit(parallel=True, cache=True)
+def _shift_correct(ptr, col, dx, r, dwdr, F, vol_all, n, Linv, dr):
+    """out[c, i] = F[c, i] + dr_i . L_i sum_j V_j (F[c, j] - F[c, i]) dW_ij/r_ij x_ij,
+    the same sums as :func:`sphehd.operators.gradient` with the correction on. The
+    fields of a row are done one after the other while its neighbour data is in cache."""
+    nf = F.shape[0]
+    dim = dx.shape[1]
+    out = np.empty((nf, n))
+    for i in prange(n):
+        for c in range(nf):
+            fi = F[c, i]
+            g0 = 0.0
+            g1 = 0.0
+            g2 = 0.0
+            for k in range(ptr[i], ptr[i + 1]):
+                j = col[k]
+                f = vol_all[j] * (F[c, j] - fi) * dwdr[k] / r[k]
+                g0 += f * dx[k, 0]
+                if dim > 1:
+                    g1 += f * dx[k, 1]
+                if dim > 2:
+                    g2 += f * dx[k, 2]
+            s = fi
+            for a in range(dim):
+                ga = Linv[i, a, 0] * g0
+                if dim > 1:
+                    ga += Linv[i, a, 1] * g1
+                if dim > 2:
+                    ga += Linv[i, a, 2] * g2
+                s += dr[i, a] * ga
+            out[c, i] = s
     return out
 
 
