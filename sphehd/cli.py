@@ -87,6 +87,9 @@ def main(argv=None):
     sw.add_argument("--grid", action="append", metavar="KEY=v1,v2,...", default=[])
     sw.add_argument("--set", action="append", metavar="KEY=VALUE", default=[])
     sw.add_argument("--jobs", type=int, default=1)
+    sw.add_argument("--dask", default=None, metavar="ADDRESS",
+                    help="run the points on a Dask distributed scheduler (e.g. "
+                         "tcp://host:8786) instead of --jobs local processes")
     sw.add_argument("--out", default=None, help="sweep folder (default runs/sweep-CASE-TIME)")
     pl = sub.add_parser("plot", help="figure (PNG) or animation (GIF) of a run folder")
     pl.add_argument("run_dir")
@@ -172,7 +175,7 @@ def main(argv=None):
             out = args.out or ("runs/sweep-" + args.case + "-" +
                                datetime.datetime.now().strftime("%Y%m%d-%H%M%S"))
             rows, wall = run_sweep(args.case, parse_grid(args.grid), _parse_sets(args.set),
-                                   out, jobs=args.jobs)
+                                   out, jobs=args.jobs, dask=args.dask)
             failed = sum(r["status"] != "ok" for r in rows)
             print(f"sweep: {len(rows)} runs ({failed} failed) in {wall:.1f} s; "
                   f"summary in {out}/summary.csv")

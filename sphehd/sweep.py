@@ -9,6 +9,12 @@ For ``ehd_drop`` with ``S`` and ``R_ratio`` on the grid the plot is the (S, R) m
 measured D/Ca_E against D_2D/Ca_E of small-deformation theory, prolate and oblate regions
 (the D_2D = 0 curve R^2 + R + 1 = 3 S) and the R = S line where the circulation reverses.
 Each worker process runs with ``NUMBA_NUM_THREADS = max(1, cores // jobs)``.
+
+On a Dask distributed cluster (``--dask ADDRESS``, or ``dask=`` a ``Client``, a cluster
+or an address from Python; the optional extra ``pip install "sphehd[dask]"``) each point
+is one task. The workers write the run folders, so the sweep folder must be on a file
+system every worker sees; the client writes the summary and the plot. Each task runs
+with ``NUMBA_NUM_THREADS = max(1, cores of its machine // threads of its worker)``.
 """
 from __future__ import annotations
 
@@ -48,9 +54,39 @@ def _run_one(case, overrides, out, threads):
     return res
 
 
-def run_sweep(case, grid: dict, fixed: dict, out, jobs=1):
+def _run_one_dask(case, overrides, out, threads_per_worker):
+    threads = max(1, (os.cpu_count() or 1) // max(1, threads_per_worker))
+    return _run_one(case, overrides, out, threads)
+
+
+def _dask_client(dask, timeout):
+    """A ``distributed.Client`` for an address, a cluster or a client (the latter kept)."""
+    try:
+        from distributed import Client
+    except ImportError as e:   # pragma: no cover - depends on the install
+        raise ConfigError("--dask needs the optional dependency: pip install "
+                          "'sphehd[dask]' (dask[distributed])") from e
+    if isinstance(dask, Client):
+        return dask, False
+    try:
+        return Client(dask, timeout=f"{timeout}s"), True
+    except OSError as e:
+        raise ConfigError(f"--dask {dask!r}: no Dask scheduler reachable ({e})") from e
+
+
+def _row(pt, res):
+    row = {**pt, "status": res["status"], "wall_s": res["wall_s"], "out": res["out"]}
+    for k2, v in res["metrics"].items():
+        if isinstance(v, (int, float, str, bool)):
+            row[k2] = v
+    return row
+
+
+def run_sweep(case, grid: dict, fixed: dict, out, jobs=1, dask=None, dask_timeout=20.0):
     """Run every combination; return (rows, wall seconds). Invalid input of any point is
-    reported (ConfigError) before anything runs."""
+    reported (ConfigError) before anything runs. ``dask``: run on a Dask cluster (an
+    address such as ``tcp://host:8786``, a ``distributed`` cluster or ``Client``)
+    instead of ``jobs`` local processes."""
     from .cases import get_case
     from .runner import split_overrides
     mod = get_case(case)
@@ -58,28 +94,41 @@ def run_sweep(case, grid: dict, fixed: dict, out, jobs=1):
     points = [dict(zip(keys, combo)) for combo in itertools.product(*grid.values())]
     for pt in points:
         split_overrides(mod, {**fixed, **pt})            # validate all before running
-    out = Path(out)
+    out = Path(out).resolve()
     out.mkdir(parents=True, exist_ok=True)
-    threads = max(1, (os.cpu_count() or 1) // max(jobs, 1))
     t0 = time.perf_counter()
     rows = []
-    import multiprocessing as mp
-    # spawn: a forked child would inherit the parent's Numba thread pool
-    with ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("spawn")) as ex:
-        futs = {}
-        for k, pt in enumerate(points):
-            name = "_".join(f"{a}={b}" for a, b in pt.items())
-            futs[ex.submit(_run_one, case, {**fixed, **pt}, out / f"{k:03d}_{name}",
-                           threads)] = pt
-        for f in as_completed(futs):
-            pt = futs[f]
-            res = f.result()
-            row = {**pt, "status": res["status"], "wall_s": res["wall_s"],
-                   "out": res["out"]}
-            for k2, v in res["metrics"].items():
-                if isinstance(v, (int, float, str, bool)):
-                    row[k2] = v
-            rows.append(row)
+    names = ["_".join(f"{a}={b}" for a, b in pt.items()) for pt in points]
+    if dask is not None:
+        from distributed import as_completed as dask_completed
+        client, own = _dask_client(dask, dask_timeout)
+        try:
+            nthreads = client.nthreads()
+            if not nthreads:
+                raise ConfigError(f"--dask {dask!r}: the cluster has no workers")
+            tpw = max(nthreads.values())
+            futs = {}
+            for k, pt in enumerate(points):
+                fut = client.submit(_run_one_dask, case, {**fixed, **pt},
+                                    str(out / f"{k:03d}_{names[k]}"), tpw, pure=False,
+                                    key=f"sphehd-{case}-{k:03d}-{time.time_ns()}")
+                futs[fut] = pt
+            for fut in dask_completed(list(futs)):
+                rows.append(_row(futs[fut], fut.result()))
+        finally:
+            if own:
+                client.close()
+    else:
+        threads = max(1, (os.cpu_count() or 1) // max(jobs, 1))
+        import multiprocessing as mp
+        # spawn: a forked child would inherit the parent's Numba thread pool
+        with ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("spawn")) as ex:
+            futs = {}
+            for k, pt in enumerate(points):
+                futs[ex.submit(_run_one, case, {**fixed, **pt}, out / f"{k:03d}_{names[k]}",
+                               threads)] = pt
+            for f in as_completed(futs):
+                rows.append(_row(futs[f], f.result()))
     wall = time.perf_counter() - t0
     rows.sort(key=lambda r: [str(r[k]) for k in keys])
     write_summary(out / "summary.csv", rows)
