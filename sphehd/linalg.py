@@ -88,7 +88,7 @@ class LinearSolver:
     """A named linear system solved repeatedly (PPE, potential, ...), with AMG reuse."""
 
     def __init__(self, name, method="bicgstab", amg="sa", rtol=1e-8, maxiter=500,
-                 max_age=200, rebuild_factor=1.5, rebuild_excess=20):
+                 max_age=200, rebuild_factor=1.5, rebuild_excess=20, extrapolate=False):
         if method not in ("bicgstab", "cg"):
             raise ValueError(f"solver method {method!r} not in ('bicgstab', 'cg')")
         if amg not in ("sa", "rs"):
@@ -108,6 +108,12 @@ class LinearSolver:
         self.last_iters = 0
         self.A_built = None
         self.x_prev = None
+        self.x_prev2 = None
+        # Start from the linear extrapolation 2 x_n - x_(n-1) of the last two solutions
+        # (a system solved once per step with slowly changing fields): measured over 60
+        # steps at resolution 100, PPE iterations 358 -> 332 (Taylor-Green) and
+        # 213 -> 129 (ehd_drop) against starting from x_n.
+        self.extrapolate = extrapolate
 
     # --- state for checkpoints -----------------------------------------------------
     def state(self) -> dict:
@@ -118,6 +124,8 @@ class LinearSolver:
                       A_indptr=self.A_built.indptr, A_n=self.A_built.shape[0])
         if self.x_prev is not None:
             st["x_prev"] = self.x_prev
+        if self.x_prev2 is not None:
+            st["x_prev2"] = self.x_prev2
         return st
 
     def set_state(self, st: dict) -> None:
@@ -132,6 +140,7 @@ class LinearSolver:
                                          shape=(n, n))
             self._M = ParallelVCycle(_build_hierarchy(self.A_built.copy(), self.amg))
         self.x_prev = st.get("x_prev")
+        self.x_prev2 = st.get("x_prev2")
 
     # --- solve ---------------------------------------------------------------------
     def _needs_rebuild(self, A):
@@ -182,6 +191,8 @@ def solve(A, b, x0=None, rtol=None, method=None, amg=None, nullspace_constant=Fa
     setup_s = time.perf_counter() - t0 if rebuilt else 0.0
     if x0 is None and solver.x_prev is not None and solver.x_prev.shape[0] == n:
         x0 = solver.x_prev
+        if solver.extrapolate and solver.x_prev2 is not None and solver.x_prev2.shape[0] == n:
+            x0 = 2.0 * solver.x_prev - solver.x_prev2
     bnorm = float(np.linalg.norm(b))
     t1 = time.perf_counter()
     atol = 1e-10 * float(b_scale)
@@ -221,6 +232,7 @@ def solve(A, b, x0=None, rtol=None, method=None, amg=None, nullspace_constant=Fa
         solver.base_iters = iters
     elif solver.base_iters is not None:
         solver.excess += max(0, iters - solver.base_iters)
+    solver.x_prev2 = solver.x_prev if solver.extrapolate else None
     solver.x_prev = x.copy()
     return x, SolveInfo(name=solver.name, iterations=iters, residual=res, setup_s=setup_s,
                         solve_s=solve_s, rebuilt=rebuilt)

@@ -85,7 +85,7 @@ class Model:
         self.workspace: dict = {}      # reusable neighbour-list buffers
         self.ppe = LinearSolver("ppe", method=self.numerics.ppe_method, amg=self.numerics.amg,
                                 rtol=self.numerics.ppe_rtol,
-                                max_age=self.numerics.amg_max_age)
+                                max_age=self.numerics.amg_max_age, extrapolate=True)
         self.last_info: StepInfo | None = None
         self.ctx = None
         self._props = {}

@@ -93,9 +93,48 @@ def store_corrected(Linv, i, g, use_corr, out):
             out[i, a] = g[a]
 
 
-@njit(parallel=True, cache=True)
 def correction_matrices(ptr, col, dx, r, dwdr, vol_all, n):
     """Bonet-Lok matrices B_i^-1, shape (n, dim, dim)."""
+    if dx.shape[1] == 2:
+        return _correction_matrices_2d(ptr, col, dx, r, dwdr, vol_all, n)
+    return _correction_matrices_nd(ptr, col, dx, r, dwdr, vol_all, n)
+
+
+@njit(parallel=True, cache=True)
+def _correction_matrices_2d(ptr, col, dx, r, dwdr, vol_all, n):
+    """2D path of :func:`correction_matrices`: scalar accumulators, same sums and order."""
+    out = np.empty((n, 2, 2))
+    for i in prange(n):
+        b00 = 0.0
+        b01 = 0.0
+        b10 = 0.0
+        b11 = 0.0
+        for k in range(ptr[i], ptr[i + 1]):
+            j = col[k]
+            f = vol_all[j] * dwdr[k] / r[k]
+            d0 = dx[k, 0]
+            d1 = dx[k, 1]
+            b00 -= f * d0 * d0
+            b01 -= f * d0 * d1
+            b10 -= f * d1 * d0
+            b11 -= f * d1 * d1
+        det = b00 * b11 - b01 * b10
+        tr = abs(b00) + abs(b11)
+        if abs(det) <= 1e-6 * tr * tr or tr == 0.0:
+            out[i, 0, 0] = 1.0
+            out[i, 1, 1] = 1.0
+            out[i, 0, 1] = 0.0
+            out[i, 1, 0] = 0.0
+        else:
+            out[i, 0, 0] = b11 / det
+            out[i, 1, 1] = b00 / det
+            out[i, 0, 1] = -b01 / det
+            out[i, 1, 0] = -b10 / det
+    return out
+
+
+@njit(parallel=True, cache=True)
+def _correction_matrices_nd(ptr, col, dx, r, dwdr, vol_all, n):
     dim = dx.shape[1]
     out = np.empty((n, dim, dim))
     for i in prange(n):
@@ -263,9 +302,43 @@ def moment_ratio(ptr, col, r, dwdr, vol_all, n, dim):
     return out
 
 
-@njit(parallel=True, cache=True)
 def weighted_gradient(ptr, col, dx, r, dwdr, f_all, vol_all, a_all, n, Linv, use_corr):
     """G_i(f; a), the pressure-force gradient (module docstring); shape (n, dim)."""
+    if dx.shape[1] == 2:
+        return _weighted_gradient_2d(ptr, col, dx, r, dwdr, f_all, vol_all, a_all, n, Linv,
+                                     use_corr)
+    return _weighted_gradient_nd(ptr, col, dx, r, dwdr, f_all, vol_all, a_all, n, Linv,
+                                 use_corr)
+
+
+@njit(parallel=True, cache=True)
+def _weighted_gradient_2d(ptr, col, dx, r, dwdr, f_all, vol_all, a_all, n, Linv, use_corr):
+    out = np.empty((n, 2))
+    for i in prange(n):
+        vi2 = vol_all[i] * vol_all[i]
+        ai = a_all[i]
+        fi = f_all[i]
+        g0 = 0.0
+        g1 = 0.0
+        for k in range(ptr[i], ptr[i + 1]):
+            j = col[k]
+            aij = ai * a_all[j] / (ai + a_all[j])  # half the harmonic mean
+            f = (vi2 + vol_all[j] * vol_all[j]) * aij * (f_all[j] - fi) * dwdr[k] / r[k]
+            g0 += f * dx[k, 0]
+            g1 += f * dx[k, 1]
+        g0 /= vol_all[i]
+        g1 /= vol_all[i]
+        if use_corr:
+            out[i, 0] = Linv[i, 0, 0] * g0 + Linv[i, 0, 1] * g1
+            out[i, 1] = Linv[i, 1, 0] * g0 + Linv[i, 1, 1] * g1
+        else:
+            out[i, 0] = g0
+            out[i, 1] = g1
+    return out
+
+
+@njit(parallel=True, cache=True)
+def _weighted_gradient_nd(ptr, col, dx, r, dwdr, f_all, vol_all, a_all, n, Linv, use_corr):
     dim = dx.shape[1]
     out = np.zeros((n, dim))
     for i in prange(n):

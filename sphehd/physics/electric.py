@@ -213,7 +213,8 @@ class ElectricField:
         self.mode = mode
         self.force = force
         self.amg = amg            # None: the model's numerics.amg
-        self.solver = LinearSolver("potential", method="cg", amg=amg or "rs", rtol=1e-8)
+        self.solver = LinearSolver("potential", method="cg", amg=amg or "rs", rtol=1e-8,
+                                   extrapolate=True)
         self.last_amax = 0.0
 
     # -- stage 3 ----------------------------------------------------------------------

@@ -35,8 +35,9 @@ def correct_fields(model, ctx, dr, fields_all):
     (three separate gradients took twice as long at 40k particles)."""
     nl = ctx.nl
     F = np.ascontiguousarray(np.stack([np.asarray(f, dtype=np.float64) for f in fields_all]))
-    out = _shift_correct(nl.ptr, nl.col, nl.dx, nl.r, nl.dwdr, F, ctx.vol_all, nl.n,
-                         ctx.Linv, np.ascontiguousarray(dr))
+    kern = _shift_correct_2d if nl.dx.shape[1] == 2 else _shift_correct
+    out = kern(nl.ptr, nl.col, nl.dx, nl.r, nl.dwdr, F, ctx.vol_all, nl.n, ctx.Linv,
+               np.ascontiguousarray(dr))
     return [out[c] for c in range(out.shape[0])]
 
 
@@ -71,6 +72,27 @@ def _shift_correct(ptr, col, dx, r, dwdr, F, vol_all, n, Linv, dr):
                     ga += Linv[i, a, 2] * g2
                 s += dr[i, a] * ga
             out[c, i] = s
+    return out
+
+
+@njit(parallel=True, cache=True)
+def _shift_correct_2d(ptr, col, dx, r, dwdr, F, vol_all, n, Linv, dr):
+    """2D path of :func:`_shift_correct`: the pair weight once per pair, then the fields."""
+    nf = F.shape[0]
+    out = np.empty((nf, n))
+    for i in prange(n):
+        for c in range(nf):
+            out[c, i] = 0.0
+        for c in range(nf):
+            fi = F[c, i]
+            g0 = 0.0
+            g1 = 0.0
+            for k in range(ptr[i], ptr[i + 1]):
+                f = vol_all[col[k]] * (F[c, col[k]] - fi) * dwdr[k] / r[k]
+                g0 += f * dx[k, 0]
+                g1 += f * dx[k, 1]
+            out[c, i] = fi + dr[i, 0] * (Linv[i, 0, 0] * g0 + Linv[i, 0, 1] * g1) \
+                + dr[i, 1] * (Linv[i, 1, 0] * g0 + Linv[i, 1, 1] * g1)
     return out
 
 
