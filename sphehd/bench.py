@@ -217,8 +217,24 @@ def peer_pysph(sizes=(10000, 40000), steps=20, repeats=3, threads=(1, 2), python
                                 for k in schemes) +
                       f"; ratio to {best}: {row['ratio_vs_fastest_pysph']:.2f}",
                       file=sys.stderr, flush=True)
+    # SPEC 12: each code in its best configuration (thread count) at each size
+    best = []
+    for nx in sorted({r["nx"] for r in rows}):
+        rs = [r for r in rows if r["nx"] == nx]
+        ours = max(rs, key=lambda r: r["sphehd"]["particle_steps_per_s_median"])
+        theirs = max(((r, k) for r in rs for k in schemes),
+                     key=lambda rk: rk[0][rk[1]]["particle_steps_per_s_median"])
+        a = ours["sphehd"]["particle_steps_per_s_median"]
+        b = theirs[0][theirs[1]]["particle_steps_per_s_median"]
+        best.append({"particles": nx * nx, "sphehd_threads": ours["threads"],
+                     "sphehd_particle_steps_per_s": a, "pysph_scheme": theirs[1],
+                     "pysph_threads": theirs[0]["threads"], "pysph_particle_steps_per_s": b,
+                     "ratio": a / b})
+        print(f"# best configurations, N={nx * nx}: sphehd ({ours['threads']} threads) "
+              f"{a:.3g} / PySPH {theirs[1]} ({theirs[0]['threads']} threads) {b:.3g} "
+              f"= {a / b:.2f}x", file=sys.stderr, flush=True)
     return {"machine": machine(), "steps": steps, "repeats": repeats, "fairness": PEER_NOTE,
-            "rows": rows}
+            "rows": rows, "best": best}
 
 
 def startup(cache_dir):

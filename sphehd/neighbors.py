@@ -150,6 +150,25 @@ def _fill(x_all, n, coords, order, start, ncell, offsets, rc2, ptr, h, kind,
 
 
 @njit(cache=True)
+def _bbox(x):
+    """(min, max) over rows; NumPy's x.min(axis=0) on an (n, 2) array took 1.25 ms at 42k."""
+    dim = x.shape[1]
+    lo = np.empty(dim)
+    hi = np.empty(dim)
+    for d in range(dim):
+        lo[d] = x[0, d]
+        hi[d] = x[0, d]
+    for i in range(x.shape[0]):
+        for d in range(dim):
+            v = x[i, d]
+            if v < lo[d]:
+                lo[d] = v
+            if v > hi[d]:
+                hi[d] = v
+    return lo, hi
+
+
+@njit(cache=True)
 def _gather_rows(x_all, order):
     xs = np.empty_like(x_all)
     for k in range(order.shape[0]):
@@ -161,7 +180,10 @@ def _gather_rows(x_all, order):
 @njit(parallel=True, cache=True)
 def _count_2d(x_all, xs, n, coords, order, start, ncx, ncy, rc2):
     """2D count pass. The three cells of a cell row are consecutive in the sorted
-    order, so each row scans three contiguous runs of the sorted copy ``xs``."""
+    order, so each row scans three contiguous runs of the sorted copy ``xs``. The test
+    is added, not branched on: on disordered particles the branch was mispredicted so
+    often that the pass took 8.2 ms instead of 2.1 (40k, Taylor-Green after 300 steps).
+    The row's own point is always in range and is subtracted."""
     counts = np.zeros(n, dtype=np.int64)
     for i in prange(n):
         c = 0
@@ -175,37 +197,49 @@ def _count_2d(x_all, xs, n, coords, order, start, ncx, ncy, rc2):
             for k in range(start[yy * ncx + x0], start[yy * ncx + x1 + 1]):
                 ex = xi - xs[k, 0]
                 ey = yi - xs[k, 1]
-                if ex * ex + ey * ey < rc2 and order[k] != i:
-                    c += 1
-        counts[i] = c
+                c += ex * ex + ey * ey < rc2
+        counts[i] = c - 1
     return counts
 
 
 @njit(parallel=True, cache=True)
 def _fill_2d(x_all, xs, n, coords, order, start, ncx, ncy, rc2, ptr, h, kind,
              col, dxo, ro, wo, dwo):
-    for i in prange(n):
-        c = ptr[i]
-        xi = x_all[i, 0]
-        yi = x_all[i, 1]
-        cx = coords[i, 0]
-        cy = coords[i, 1]
-        x0 = max(cx - 1, 0)
-        x1 = min(cx + 1, ncx - 1)
-        for yy in range(max(cy - 1, 0), min(cy + 1, ncy - 1) + 1):
-            for k in range(start[yy * ncx + x0], start[yy * ncx + x1 + 1]):
+    """2D fill pass: the candidates in range are first collected without branching
+    into a scratch list of the chunk, then written."""
+    maxocc = 0
+    for c in range(start.shape[0] - 1):
+        maxocc = max(maxocc, start[c + 1] - start[c])
+    nchunk = max(1, min(n, 512))
+    for ch in prange(nchunk):
+        cand = np.empty(9 * maxocc + 1, dtype=np.int64)
+        for i in range(ch * n // nchunk, (ch + 1) * n // nchunk):
+            xi = x_all[i, 0]
+            yi = x_all[i, 1]
+            cx = coords[i, 0]
+            cy = coords[i, 1]
+            x0 = max(cx - 1, 0)
+            x1 = min(cx + 1, ncx - 1)
+            m = 0
+            for yy in range(max(cy - 1, 0), min(cy + 1, ncy - 1) + 1):
+                for k in range(start[yy * ncx + x0], start[yy * ncx + x1 + 1]):
+                    ex = xi - xs[k, 0]
+                    ey = yi - xs[k, 1]
+                    cand[m] = k
+                    m += (ex * ex + ey * ey < rc2) & (order[k] != i)
+            c = ptr[i]
+            for t in range(m):
+                k = cand[t]
                 ex = xi - xs[k, 0]
                 ey = yi - xs[k, 1]
-                r2 = ex * ex + ey * ey
-                if r2 < rc2 and order[k] != i:
-                    r = np.sqrt(r2)
-                    col[c] = order[k]
-                    dxo[c, 0] = ex
-                    dxo[c, 1] = ey
-                    ro[c] = r
-                    wo[c] = kernel_w(kind, r, h, 2)
-                    dwo[c] = kernel_dwdr(kind, r, h, 2)
-                    c += 1
+                r = np.sqrt(ex * ex + ey * ey)
+                col[c] = order[k]
+                dxo[c, 0] = ex
+                dxo[c, 1] = ey
+                ro[c] = r
+                wo[c] = kernel_w(kind, r, h, 2)
+                dwo[c] = kernel_dwdr(kind, r, h, 2)
+                c += 1
 
 
 _OFFSETS = {dim: np.array(list(itertools.product((-1, 0, 1), repeat=dim)), dtype=np.int64)
@@ -238,8 +272,9 @@ def build_neighbors(x_all: np.ndarray, n: int, h: float, kind: int, rc: float | 
     x_all = np.ascontiguousarray(x_all, dtype=np.float64)
     n_all, dim = x_all.shape
     rc = 2.0 * h if rc is None else rc
-    lo = x_all.min(axis=0) - 1e-12
-    span = x_all.max(axis=0) - lo
+    lo, hi = _bbox(x_all)
+    lo -= 1e-12
+    span = hi - lo
     ncell = np.maximum(np.floor(span / rc).astype(np.int64), 1)
     cell = float(rc)
     # Cells of side >= rc: ncell = floor(span/rc) keeps every cell at least rc wide,

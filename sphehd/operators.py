@@ -494,10 +494,40 @@ def backward_euler_system(nl, vol_all, a_all, src_all, ghost_sign, ghost_offset,
 def xu_shift_sum(ptr, col, dx, r, n):
     """sum_j (x_i - x_j) / r_ij^3 over neighbours (Xu, Stansby & Laurence 2009)."""
     dim = dx.shape[1]
-    out = np.zeros((n, dim))
+    out = np.empty((n, dim))
     for i in prange(n):
+        s0 = 0.0
+        s1 = 0.0
+        s2 = 0.0
         for k in range(ptr[i], ptr[i + 1]):
-            r3 = r[k] * r[k] * r[k]
-            for a in range(dim):
-                out[i, a] += dx[k, a] / r3
+            ir3 = 1.0 / (r[k] * r[k] * r[k])
+            s0 += dx[k, 0] * ir3
+            if dim > 1:
+                s1 += dx[k, 1] * ir3
+            if dim > 2:
+                s2 += dx[k, 2] * ir3
+        out[i, 0] = s0
+        if dim > 1:
+            out[i, 1] = s1
+        if dim > 2:
+            out[i, 2] = s2
     return out
+
+
+@njit(parallel=True, cache=True)
+def max_norm(v):
+    """max_i |v_i| of an (n, dim) array (0 for n = 0); NaN if any entry is NaN."""
+    n, dim = v.shape
+    m = np.zeros(n)
+    for i in prange(n):
+        s = 0.0
+        for a in range(dim):
+            s += v[i, a] * v[i, a]
+        m[i] = s
+    best = 0.0
+    for i in range(n):
+        if not (m[i] <= best):      # also catches NaN
+            best = m[i]
+            if best != best:
+                return best
+    return np.sqrt(best)

@@ -99,7 +99,7 @@ def projection_step(model, dt: float, limiter: str) -> StepInfo:
     with model.timer("assembly"):
         A, b, pmap_parts, _ = pressure.assemble_ppe(model, ctx, v_star, dt)
     singular = not pressure.has_dirichlet(model)
-    vmax_star = float(np.sqrt((v_star**2).sum(axis=1).max(initial=0.0)))
+    vmax_star = ops.max_norm(v_star)
     b_scale = float(np.linalg.norm(p.vol)) * max(vmax_star, 1e-300) / (model.h * dt)
     pres, info = model.ppe.solve(A, b, nullspace_constant=singular, weights=p.vol,
                                  b_scale=b_scale)
@@ -114,7 +114,7 @@ def projection_step(model, dt: float, limiter: str) -> StepInfo:
             raise SimulationError("non-finite velocity", step=model.step_count + 1,
                                   t=model.time + dt, index=i, position=p.x[i])
         x_new = p.x + 0.5 * dt * (p.v + v_new)
-        vmax = float(np.sqrt((v_new**2).sum(axis=1).max(initial=0.0)))
+        vmax = ops.max_norm(v_new)
         dr = shifting.xu_shift(model, ctx, vmax, dt)
         if dr is not None and model.geometry is not None:
             dr = shifting.tangential_near_interface(ctx, dr, model)
