@@ -261,8 +261,37 @@ def compare(new: dict, old: dict) -> str:
     return "\n".join(lines)
 
 
+def plot_scaling(result, path):
+    """Log-log time per step against particle count per case, with the N^1 line through
+    each case's smallest size (issue 7's scaling plot)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(5.5, 4.2))
+    for case in dict.fromkeys(r["case"] for r in result["sizes"]):
+        rows = sorted((r for r in result["sizes"] if r["case"] == case),
+                      key=lambda r: r["particles"])
+        n = np.array([r["particles"] for r in rows], float)
+        t = np.array([r["wall_s_per_step_median"] for r in rows])
+        expo = result.get("scaling_exponent_by_case", {}).get(case)
+        lab = case + (f" (N^{expo:.2f})" if expo is not None else "")
+        line, = ax.loglog(n, t * 1e3, "o-", label=lab)
+        ax.loglog(n, t[0] * 1e3 * n / n[0], ":", color=line.get_color(), lw=1)
+    ax.set_xlabel("particles N")
+    ax.set_ylabel("wall time per step [ms]")
+    m = result["machine"]
+    ax.set_title(f"{m['cores']} cores, {m['numba_threads']} Numba threads; dotted: N^1",
+                 fontsize=9)
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 def main(sizes=(10000, 40000, 160000), steps=5, repeats=3, json_path=None,
-         cases=("taylor_green",), compare_path=None, threads=None, startup_times=True):
+         cases=("taylor_green",), compare_path=None, threads=None, startup_times=True,
+         plot_path=None):
     if threads:
         import numba
         numba.set_num_threads(int(threads))
@@ -294,6 +323,8 @@ def main(sizes=(10000, 40000, 160000), steps=5, repeats=3, json_path=None,
     if json_path:
         from .output import atomic_write_bytes
         atomic_write_bytes(json_path, (text + "\n").encode())
+    if plot_path:
+        plot_scaling(result, plot_path)
     return 0
 
 

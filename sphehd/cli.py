@@ -75,6 +75,8 @@ def main(argv=None):
                    help="print new/old ratios against an earlier --json result")
     b.add_argument("--threads", type=int, default=None, help="numba threads")
     b.add_argument("--quick", action="store_true", help="one small size, 3 steps x 2, no start-up timing")
+    b.add_argument("--plot", default=None, metavar="PNG",
+                   help="log-log plot of time per step against N (with the N^1 line)")
     b.add_argument("--peer", default=None, choices=("pysph",),
                    help="side-by-side Taylor-Green throughput against a peer code")
     b.add_argument("--peer-python", default=None, metavar="PATH",
@@ -166,7 +168,7 @@ def main(argv=None):
                 return 0
             return bench_main(sizes, steps, repeats, args.json, cases,
                               compare_path=args.compare, threads=args.threads,
-                              startup_times=not args.quick)
+                              startup_times=not args.quick, plot_path=args.plot)
         if args.cmd == "sweep":
             import datetime
             from .sweep import parse_grid, run_sweep

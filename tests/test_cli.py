@@ -115,3 +115,14 @@ def test_bench_quick_json_and_compare(tmp_path, capsys):
     capsys.readouterr()
     assert main(["bench", "--quick", "--cases", "ehd_drop", "--compare", str(out)]) == 0
     assert "ehd_drop" in capsys.readouterr().out.split("# ratios")[1]
+    assert row["memory_peak_bytes_per_particle"] > 0
+
+
+def test_bench_scaling_plot(tmp_path):
+    from sphehd.bench import machine, plot_scaling
+    rows = [{"case": "taylor_green", "particles": n, "wall_s_per_step_median": 1e-6 * n}
+            for n in (1e4, 4e4, 1.6e5)]
+    res = {"machine": machine(), "sizes": rows,
+           "scaling_exponent_by_case": {"taylor_green": 1.0}}
+    plot_scaling(res, tmp_path / "s.png")
+    assert (tmp_path / "s.png").stat().st_size > 5000

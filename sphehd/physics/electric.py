@@ -65,11 +65,14 @@ def maxwell_stress(E_all, eps_all):
 
 
 @njit(parallel=True, cache=True)
-def _stress_divergence_2d(ptr, col, dx, r, dwdr, T_all, vol_all, rho_all, n, Linv, balanced):
+def _stress_divergence_2d(ptr, col, dx, r, dwdr, T_all, vol_all, rho_all, n, Linv, balanced,
+                          rows):
     """2D path of :func:`stress_divergence` with scalar accumulators (no per-particle
     array): the same sums in the same order, about twice as fast."""
     out = np.zeros((n, 2))
     for i in prange(n):
+        if not rows[i]:
+            continue
         vi2 = vol_all[i] * vol_all[i]
         t00 = T_all[i, 0, 0]
         t01 = T_all[i, 0, 1]
@@ -112,21 +115,28 @@ def _stress_divergence_2d(ptr, col, dx, r, dwdr, T_all, vol_all, rho_all, n, Lin
     return out
 
 
-def stress_divergence(ptr, col, dx, r, dwdr, T_all, vol_all, rho_all, n, Linv, balanced):
+def stress_divergence(ptr, col, dx, r, dwdr, T_all, vol_all, rho_all, n, Linv, balanced,
+                      rows=None):
     """Acceleration (div T)_i / rho_i, shape (n, dim), in the stress or balanced form
-    (module docstring); Bonet-Lok corrected."""
+    (module docstring); Bonet-Lok corrected. ``rows``: a boolean mask of the rows to
+    compute (the others are 0), e.g. the band where the force is applied."""
+    if rows is None:
+        rows = np.ones(n, dtype=np.bool_)
     if dx.shape[1] == 2:
         return _stress_divergence_2d(ptr, col, dx, r, dwdr, T_all, vol_all, rho_all, n, Linv,
-                                     balanced)
+                                     balanced, rows)
     return _stress_divergence_nd(ptr, col, dx, r, dwdr, T_all, vol_all, rho_all, n, Linv,
-                                 balanced)
+                                 balanced, rows)
 
 
 @njit(parallel=True, cache=True)
-def _stress_divergence_nd(ptr, col, dx, r, dwdr, T_all, vol_all, rho_all, n, Linv, balanced):
+def _stress_divergence_nd(ptr, col, dx, r, dwdr, T_all, vol_all, rho_all, n, Linv, balanced,
+                          rows):
     dim = dx.shape[1]
     out = np.zeros((n, dim))
     for i in prange(n):
+        if not rows[i]:
+            continue
         vi2 = vol_all[i] * vol_all[i]
         G = np.zeros((dim, dim, dim))       # G[c, a, b] = sum_j w_ij (T_j - T_i)_ab dW_c
         for k in range(ptr[i], ptr[i + 1]):
@@ -292,24 +302,24 @@ class ElectricField:
         q = ops.divergence(nl.ptr, nl.col, nl.dx, nl.r, nl.dwdr,
                            eps_all[:, None] * E_all, ctx.vol_all, n, ctx.Linv, True)
         T_all = maxwell_stress(E_all, eps_all)
+        band = property_band(nl.ptr, nl.col, eps_all, model.prop("cond")[ctx.src_all], n)
+        band = dilate(nl.ptr, nl.col, band[ctx.src_all], n)
         acc = stress_divergence(nl.ptr, nl.col, nl.dx, nl.r, nl.dwdr, T_all, ctx.vol_all,
                                 ctx.rho_all, n, ctx.Linv,
-                                model.numerics.electric_force == "balanced")
+                                model.numerics.electric_force == "balanced", rows=band)
         # where eps and cond are uniform over the kernel support, div T = q E = 0 exactly
         # (div(cond grad phi) = 0 with eps/cond uniform); the discrete stress divergence
         # is not, and where the field is singular (an electrode meeting a grounded wall at
         # a corner, E ~ 1/r) its error drove the fluid at m/s (V8): it is applied only in
         # band where eps or cond varies, grown by one kernel support (E and T are smeared
-        # over that distance, and cutting the band at 2h took 80 % of the SD4 deformation)
-        band = property_band(nl.ptr, nl.col, eps_all, model.prop("cond")[ctx.src_all], n)
-        band = dilate(nl.ptr, nl.col, band[ctx.src_all], n)
-        acc[~band] = 0.0
+        # over that distance, and cutting the band at 2h took 80 % of the SD4 deformation);
+        # only the band's rows are computed
         ctx.phi = phi
         ctx.E = E
         ctx.q = q
         ctx.f_e = acc * model.particles.rho[:, None]
         ctx.a_e = acc
-        self.last_amax = float(np.sqrt((acc**2).sum(axis=1)).max(initial=0.0))
+        self.last_amax = ops.max_norm(acc)
         p = model.particles
         p.fields["phi"] = phi
         p.fields["E"] = E
