@@ -80,19 +80,32 @@ def _hybrid_gs(indptr, indices, data, dinv, x, b, xold, nb, forward):
 
 
 class _Csr:
+    """Arrays of a CSR matrix for the kernels. Unsigned indices: Numba then skips the
+    negative-index wrap-around test on every gather, which made the product 1.3x slower
+    than SciPy's on one thread (with them: equal on one thread, 2.3x faster on two; 57k
+    PPE). SciPy's int32 index arrays (non-negative) are reinterpreted as uint32 without
+    a copy, and the values are used in place, so the cycle holds no second copy of
+    the matrices."""
     __slots__ = ("indptr", "indices", "data", "shape")
 
     def __init__(self, M, dtype=np.float64):
         M = M.tocsr()
-        M.sort_indices()
-        # Unsigned indices: Numba then skips the negative-index wrap-around test on
-        # every gather, which made the product 1.3x slower than SciPy's on one thread
-        # (with them: equal on one thread, 2.3x faster on two; 57k PPE).
-        self.indptr = np.ascontiguousarray(M.indptr, dtype=np.uint64)
-        self.indices = np.ascontiguousarray(
-            M.indices, dtype=np.uint32 if max(M.shape) < 2**32 else np.int64)
-        self.data = np.ascontiguousarray(M.data, dtype=dtype)
+        if not M.has_sorted_indices:
+            M.sort_indices()
+        self.indptr = _unsigned(M.indptr)
+        self.indices = _unsigned(M.indices)
+        self.data = M.data if M.data.dtype == dtype and M.data.flags.c_contiguous \
+            else np.ascontiguousarray(M.data, dtype=dtype)
         self.shape = M.shape
+
+
+def _unsigned(a):
+    a = np.ascontiguousarray(a)
+    if a.dtype == np.int32:
+        return a.view(np.uint32)
+    if a.dtype == np.int64:
+        return a.view(np.uint64)
+    return a.astype(np.uint64)
 
 
 class ParallelVCycle:

@@ -138,7 +138,7 @@ class LinearSolver:
             n = int(st["A_n"])
             self.A_built = sp.csr_matrix((st["A_data"], st["A_indices"], st["A_indptr"]),
                                          shape=(n, n))
-            self._M = ParallelVCycle(_build_hierarchy(self.A_built.copy(), self.amg))
+            self._M = ParallelVCycle(_build_hierarchy(self.A_built, self.amg))
         self.x_prev = st.get("x_prev")
         self.x_prev2 = st.get("x_prev2")
 
@@ -181,9 +181,12 @@ def solve(A, b, x0=None, rtol=None, method=None, amg=None, nullspace_constant=Fa
     rebuilt = False
     t0 = time.perf_counter()
     if solver._needs_rebuild(A):
-        solver.A_built = A.copy()
-        # only the cycle's copy of the hierarchy is kept (pyamg's would double the memory)
-        solver._M = ParallelVCycle(_build_hierarchy(solver.A_built.copy(), solver.amg))
+        # The old hierarchy goes first, and the new one shares A's arrays (A is a fresh
+        # matrix of this step that nothing modifies later): at 1M particles the copies
+        # made the AMG set-up the memory peak of the step.
+        solver._M = None
+        solver.A_built = A
+        solver._M = ParallelVCycle(_build_hierarchy(A, solver.amg))
         solver.age = 0
         solver.base_iters = None
         solver.excess = 0

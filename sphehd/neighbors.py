@@ -32,11 +32,31 @@ class NeighborList:
                       # x[col[k]] without a negative-index test)
     dx: np.ndarray    # (nnz, dim) x_i - x_j
     r: np.ndarray     # (nnz,)
-    w: np.ndarray     # (nnz,) W(r_ij)
     dwdr: np.ndarray  # (nnz,) dW/dr(r_ij) <= 0
     n: int
     n_all: int
+    h: float = 0.0
+    kind: int = 0
     patterns: dict = field(default_factory=dict)   # per-step caches of matrix patterns
+    _w: np.ndarray = None
+    _w_buffer: dict = None
+
+    @property
+    def w(self):
+        """(nnz,) W(r_ij), evaluated on first use (only the density sum and the colour
+        function need it; not storing it saves 8 bytes per pair, 10 % of a step's memory)."""
+        if self._w is None:
+            buf = self._w_buffer
+            nnz = self.r.shape[0]
+            if buf is not None:
+                if buf.get("w") is None or buf["w"].shape[0] < nnz:
+                    buf["w"] = np.empty(int(nnz * 1.2) + 16)
+                out = buf["w"][:nnz]
+            else:
+                out = np.empty(nnz)
+            _kernel_of_r(self.r, self.h, self.kind, self.dx.shape[1], out)
+            self._w = out
+        return self._w
 
     @property
     def nnz(self):
@@ -113,7 +133,7 @@ def _count(x_all, n, coords, order, start, ncell, offsets, rc2):
 
 @njit(parallel=True, cache=True)
 def _fill(x_all, n, coords, order, start, ncell, offsets, rc2, ptr, h, kind,
-          col, dxo, ro, wo, dwo):
+          col, dxo, ro, dwo):
     dim = x_all.shape[1]
     for i in prange(n):
         c = ptr[i]
@@ -144,9 +164,14 @@ def _fill(x_all, n, coords, order, start, ncell, offsets, rc2, ptr, h, kind,
                     for d in range(dim):
                         dxo[c, d] = x_all[i, d] - x_all[j, d]
                     ro[c] = r
-                    wo[c] = kernel_w(kind, r, h, dim)
                     dwo[c] = kernel_dwdr(kind, r, h, dim)
                     c += 1
+
+
+@njit(parallel=True, cache=True)
+def _kernel_of_r(r, h, kind, dim, out):
+    for k in prange(r.shape[0]):
+        out[k] = kernel_w(kind, r[k], h, dim)
 
 
 @njit(cache=True)
@@ -204,7 +229,7 @@ def _count_2d(x_all, xs, n, coords, order, start, ncx, ncy, rc2):
 
 @njit(parallel=True, cache=True)
 def _fill_2d(x_all, xs, n, coords, order, start, ncx, ncy, rc2, ptr, h, kind,
-             col, dxo, ro, wo, dwo):
+             col, dxo, ro, dwo):
     """2D fill pass: the candidates in range are first collected without branching
     into a scratch list of the chunk, then written."""
     maxocc = 0
@@ -237,7 +262,6 @@ def _fill_2d(x_all, xs, n, coords, order, start, ncx, ncy, rc2, ptr, h, kind,
                 dxo[c, 0] = ex
                 dxo[c, 1] = ey
                 ro[c] = r
-                wo[c] = kernel_w(kind, r, h, 2)
                 dwo[c] = kernel_dwdr(kind, r, h, 2)
                 c += 1
 
@@ -251,15 +275,14 @@ def _buffers(workspace, nnz, dim):
     it is given: fresh allocations of tens of MB cost more in page faults than the fill."""
     if workspace is None:
         return (np.empty(nnz, dtype=np.uint32), np.empty((nnz, dim)), np.empty(nnz),
-                np.empty(nnz), np.empty(nnz))
+                np.empty(nnz))
     cap = workspace.get("cap", 0)
     if cap < nnz or workspace.get("dim") != dim:
         cap = int(nnz * 1.2) + 16
         workspace.update(cap=cap, dim=dim, col=np.empty(cap, dtype=np.uint32),
-                         dx=np.empty((cap, dim)), r=np.empty(cap), w=np.empty(cap),
-                         dwdr=np.empty(cap))
+                         dx=np.empty((cap, dim)), r=np.empty(cap), dwdr=np.empty(cap))
     return (workspace["col"][:nnz], workspace["dx"][:nnz], workspace["r"][:nnz],
-            workspace["w"][:nnz], workspace["dwdr"][:nnz])
+            workspace["dwdr"][:nnz])
 
 
 def build_neighbors(x_all: np.ndarray, n: int, h: float, kind: int, rc: float | None = None,
@@ -292,11 +315,12 @@ def build_neighbors(x_all: np.ndarray, n: int, h: float, kind: int, rc: float | 
     ptr = np.zeros(n + 1, dtype=np.int64)
     np.cumsum(counts, out=ptr[1:])
     nnz = int(ptr[-1])
-    col, dxo, ro, wo, dwo = _buffers(workspace, nnz, dim)
+    col, dxo, ro, dwo = _buffers(workspace, nnz, dim)
     if dim == 2:
         _fill_2d(x_all, xs, n, coords, order, start, ncell[0], ncell[1], rc2, ptr, h, kind,
-                 col, dxo, ro, wo, dwo)
+                 col, dxo, ro, dwo)
     else:
         _fill(x_all, n, coords, order, start, ncell, offsets, rc2, ptr, h, kind,
-              col, dxo, ro, wo, dwo)
-    return NeighborList(ptr=ptr, col=col, dx=dxo, r=ro, w=wo, dwdr=dwo, n=n, n_all=n_all)
+              col, dxo, ro, dwo)
+    return NeighborList(ptr=ptr, col=col, dx=dxo, r=ro, dwdr=dwo, n=n, n_all=n_all, h=h,
+                        kind=kind, _w_buffer=workspace)

@@ -24,6 +24,20 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
+from .kernels import kernel_w
+
+
+@njit(parallel=True, cache=True)
+def sum_kernel_r(ptr, r, n, w0, h, kind, dim):
+    """sum_j W(r_ij) including the self term ``w0 = W(0)``, from the distances."""
+    out = np.empty(n)
+    for i in prange(n):
+        s = w0
+        for k in range(ptr[i], ptr[i + 1]):
+            s += kernel_w(kind, r[k], h, dim)
+        out[i] = s
+    return out
+
 
 @njit(parallel=True, cache=True)
 def sum_kernel(ptr, w, n, w0):
@@ -403,7 +417,9 @@ def _laplacian_pattern(ptr, col, src_all, n):
     for i in range(n):
         indptr[i + 1] = indptr[i] + rowlen[i]
     indices = np.empty(indptr[n], dtype=np.int32)
-    pos = np.empty(nnz, dtype=np.uint64)
+    if indptr[n] >= 2**32:
+        raise ValueError("more than 2^32 matrix entries")
+    pos = np.empty(nnz, dtype=np.uint32)
     dpos = np.empty(n, dtype=np.int64)
     for i in prange(n):
         base = ptr[i] + i

@@ -51,7 +51,7 @@ def prepare(model) -> StepContext:
     with model.timer("neighbours"):
         nl = build_neighbors(x_all, n, model.h, model.kind, model.rc, model.workspace)
     with model.timer("properties"):
-        sumw = ops.sum_kernel(nl.ptr, nl.w, n, model.w0)
+        sumw = ops.sum_kernel_r(nl.ptr, nl.r, n, model.w0, model.h, model.kind, model.dim)
         p.vol = 1.0 / sumw
         p.rho = p.m * sumw
         vol_all = p.vol[src_all]
