@@ -18,6 +18,10 @@ SMALL = {"poiseuille": 10, "couette": 10, "taylor_green": 16, "lid_cavity": 16,
          "hydrostatic": 10, "laplace": 24, "hysing": 16, "bubble_breakup": 24,
          "ehd_layers": 16, "ehd_cylinder": 64, "ehd_drop": 32, "ehd_couette": 16,
          "marangoni_static": 16, "tc_migration": 24, "ehd_tc": 32}
+# tally of the configurations tried (printed at the end of the test session, conftest.py)
+TALLY = {"out_of_range_tried": 0, "out_of_range_named_error": 0, "valid_tried": 0,
+         "valid_rejected_named_error": 0, "valid_ran": 0, "crashed": 0}
+
 # parameters held at their defaults: they set the size or the geometry's particle count
 HELD = {"resolution", "dx", "t_end", "L_over_R", "L_over_a", "box_over_a", "seed", "D0"}
 
@@ -49,8 +53,14 @@ def test_out_of_range_values_name_the_parameter(case):
             if isinstance(f.default, int):
                 bad = [int(b) for b in bad if math.isfinite(b)]
         for value in bad:
-            with pytest.raises(ConfigError, match=name):
-                resolve(mod.Params, {name: value})
+            TALLY["out_of_range_tried"] += 1
+            try:
+                with pytest.raises(ConfigError, match=name):
+                    resolve(mod.Params, {name: value})
+            except BaseException:
+                TALLY["crashed"] += 1
+                raise
+            TALLY["out_of_range_named_error"] += 1
 
 
 def _inside(name, f, spec):
@@ -88,18 +98,30 @@ def test_random_valid_inputs_run_a_few_steps(case):
     @given(_strategy(case))
     def check(values):
         values = dict(values, resolution=SMALL[case])
+        TALLY["valid_tried"] += 1
         try:
             params = resolve(mod.Params, values)
         except ConfigError:
+            TALLY["valid_rejected_named_error"] += 1
             assume(False)        # an inconsistent combination, rejected with a named error
-        sim = mod.build(params)
-        n0 = sim.model.particles.n
-        if mod.TIME_DEPENDENT:
-            sim.max_steps = 3
-            sim.run()
-            assert sim.model.step_count == 3
-        p = sim.model.particles
-        assert p.n == n0
-        for name, a in [("x", p.x), ("v", p.v), ("p", p.p)] + list(p.fields.items()):
-            assert np.all(np.isfinite(a)), name
+        try:
+            _run_small(mod, params)
+        except BaseException:
+            TALLY["crashed"] += 1
+            raise
+        TALLY["valid_ran"] += 1
     check()
+
+
+def _run_small(mod, params):
+    """Build, run 3 steps; particle count conserved and every field finite."""
+    sim = mod.build(params)
+    n0 = sim.model.particles.n
+    if mod.TIME_DEPENDENT:
+        sim.max_steps = 3
+        sim.run()
+        assert sim.model.step_count == 3
+    p = sim.model.particles
+    assert p.n == n0
+    for name, a in [("x", p.x), ("v", p.v), ("p", p.p)] + list(p.fields.items()):
+        assert np.all(np.isfinite(a)), name
