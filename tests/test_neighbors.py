@@ -56,3 +56,24 @@ def test_periodic_pairs_match_ckdtree_boxsize(layout):
         return np.linalg.norm(d)
     ref = {p for p in ref if pdist(*p) < 2 * h}
     assert pairs_from_list(nl, g.src_all) == ref
+
+
+def test_coincident_points_and_rows_subset():
+    """Extra points (not rows) that coincide with row points, and rows that are a subset of
+    the points (as with ghosts): every (row, point) pair within range except the row's
+    own point, zero distances included; W evaluated lazily equals the kernel of r."""
+    from sphehd.kernels import kernel_w
+    rng = np.random.default_rng(11)
+    x = rng.random((800, 2))
+    extra = np.concatenate([x[:50], rng.random((200, 2))])    # 50 exact duplicates
+    x_all = np.concatenate([x, extra])
+    h = 0.03
+    nl = build_neighbors(x_all, x.shape[0], h, WENDLAND_C2)
+    tree = cKDTree(x_all)
+    for i in range(x.shape[0]):
+        want = sorted(j for j in tree.query_ball_point(x[i], 2 * h)
+                      if j != i and np.linalg.norm(x[i] - x_all[j]) < 2 * h)
+        got = sorted(int(c) for c in nl.col[nl.ptr[i]:nl.ptr[i + 1]])
+        assert got == want, i
+    assert np.any(nl.r == 0.0)
+    np.testing.assert_allclose(nl.w, [kernel_w(WENDLAND_C2, r, h, 2) for r in nl.r])
