@@ -71,6 +71,7 @@ def prepare(model) -> StepContext:
 
 def projection_step(model, dt: float, limiter: str) -> StepInfo:
     p = model.particles
+    model.ctx = None          # the last step's context (its matrix patterns) goes first
     ctx = prepare(model)
     model.ctx = ctx
     ctx.dt = dt
@@ -144,6 +145,7 @@ def projection_step(model, dt: float, limiter: str) -> StepInfo:
     info_step = StepInfo(step=model.step_count, t=model.time, dt=dt, limiter=limiter,
                          solves=solves + [info], max_speed=vmax)
     model.last_info = info_step
+    ctx.nl.patterns.clear()   # per-step matrix patterns: not needed after the step
     return info_step
 
 
