@@ -186,7 +186,13 @@ def solve(A, b, x0=None, rtol=None, method=None, amg=None, nullspace_constant=Fa
         # made the AMG set-up the memory peak of the step.
         solver._M = None
         solver.A_built = A
-        solver._M = ParallelVCycle(_build_hierarchy(A, solver.amg))
+        try:
+            solver._M = ParallelVCycle(_build_hierarchy(A, solver.amg))
+        except (ValueError, ZeroDivisionError, FloatingPointError) as e:
+            solver.A_built = None
+            raise SolverError(f"{solver.name}: AMG set-up failed ({e}; {n} unknowns, "
+                              f"diagonal from {A.diagonal().min():.3e} to "
+                              f"{A.diagonal().max():.3e})") from e
         solver.age = 0
         solver.base_iters = None
         solver.excess = 0

@@ -4,6 +4,7 @@ built), and random parameter sets inside the ranges either are rejected by the c
 consistency check with a ConfigError, or run a few steps at a small size with the
 particle count conserved and every field finite."""
 import math
+import os
 
 import numpy as np
 import pytest
@@ -18,6 +19,9 @@ SMALL = {"poiseuille": 10, "couette": 10, "taylor_green": 16, "lid_cavity": 16,
          "hydrostatic": 10, "laplace": 24, "hysing": 16, "bubble_breakup": 24,
          "ehd_layers": 16, "ehd_cylinder": 64, "ehd_drop": 32, "ehd_couette": 16,
          "marangoni_static": 16, "tc_migration": 24, "ehd_tc": 32}
+# valid parameter sets run per case (CI: 3; SPHEHD_FUZZ_EXAMPLES=20 for a longer campaign)
+EXAMPLES = int(os.environ.get("SPHEHD_FUZZ_EXAMPLES", "3"))
+
 # tally of the configurations tried (printed at the end of the test session, conftest.py)
 TALLY = {"out_of_range_tried": 0, "out_of_range_named_error": 0, "valid_tried": 0,
          "valid_rejected_named_error": 0, "valid_ran": 0, "crashed": 0}
@@ -82,8 +86,11 @@ def _inside(name, f, spec):
 
 def _strategy(case):
     mod = get_case(case)
-    parts = {name: _inside(name, f, spec) for name, (f, spec) in specs(mod.Params).items()
-             if name not in HELD}
+    # each parameter either at its default or drawn: parameters that exclude each other
+    # (ehd_drop's S/R_ratio against eps_d/cond_d, 0 meaning "not given") then meet in
+    # valid combinations often enough (drawn all at once, 38 of 40 sets were rejected)
+    parts = {name: st.one_of(st.just(f.default), _inside(name, f, spec))
+             for name, (f, spec) in specs(mod.Params).items() if name not in HELD}
     return st.fixed_dictionaries(parts)
 
 
@@ -92,7 +99,7 @@ def test_random_valid_inputs_run_a_few_steps(case):
     mod = get_case(case)
 
     # no shrinking/explain phases: their tracer makes each stepped run ~100x slower
-    @settings(max_examples=3, deadline=None, derandomize=True, database=None,
+    @settings(max_examples=EXAMPLES, deadline=None, derandomize=True, database=None,
               phases=[Phase.explicit, Phase.generate],
               suppress_health_check=list(HealthCheck))
     @given(_strategy(case))
@@ -125,3 +132,14 @@ def _run_small(mod, params):
     assert p.n == n0
     for name, a in [("x", p.x), ("v", p.v), ("p", p.p)] + list(p.fields.items()):
         assert np.all(np.isfinite(a)), name
+
+
+def test_extreme_property_ratio_is_a_named_error():
+    """Found by the fuzzing: cond_b = 2e-232 against cond_d = 0.46 made the potential's
+    AMG hierarchy lose its coarse diagonals; such ratios are now rejected up front."""
+    mod = get_case("ehd_drop")
+    with pytest.raises(ConfigError, match="cond_d.*cond_b.*outside"):
+        resolve(mod.Params, {"preset": "sd2", "cond_b": 2e-232, "cond_d": 0.46,
+                             "eps_d": 0.99})
+    with pytest.raises(ConfigError, match="eps_d.*eps_b"):
+        resolve(mod.Params, {"S": 1e7, "R_ratio": 1.0})

@@ -84,3 +84,12 @@ def test_extrapolated_warm_start_in_state():
     xa, ia = s.solve(A, b)
     xb, ib = t.solve(A, b)
     assert np.array_equal(xa, xb) and ia.iterations == ib.iterations
+
+
+def test_amg_setup_failure_is_a_solver_error():
+    A = poisson2d(20).tolil()
+    A[5, :] = 0.0
+    A[:, 5] = 0.0
+    A = A.tocsr()
+    with pytest.raises(SolverError, match="AMG set-up failed"):
+        LinearSolver("bad", method="cg").solve(A, np.ones(A.shape[0]))

@@ -113,6 +113,9 @@ class Params:
                               f"{self.resolution / self.L_over_R:.3g})")
 
 
+RATIO_RANGE = (1e-6, 1e6)
+
+
 def materials(p: Params):
     """(eps_d, cond_d, eps_b, cond_b, gamma, overridden keys) from preset and overrides
     (SPEC 11); ConfigError when the combination is incomplete or contradictory."""
@@ -146,6 +149,15 @@ def materials(p: Params):
                           "given and > 0 (or choose a preset sd1...sd5)")
     if p.mode == "leaky" and (vals["cond_d"] <= 0 or vals["cond_b"] <= 0):
         raise ConfigError("conductivities must be > 0 for leaky dielectrics")
+    # property ratios the linear systems can carry in double precision (the fuzzing drew
+    # cond_b = 2e-232 against cond_d = 0.46; the potential matrix then lost its coarse
+    # diagonals to underflow)
+    for a, b, what in (("cond_d", "cond_b", "R = cond_d/cond_b"),
+                       ("eps_d", "eps_b", "S = eps_d/eps_b")):
+        ratio = vals[a] / vals[b]
+        if not (RATIO_RANGE[0] <= ratio <= RATIO_RANGE[1]):
+            raise ConfigError(f"parameters {a!r} and {b!r}: {what} = {ratio:.3g} is outside "
+                              f"the allowed range [{RATIO_RANGE[0]:g}, {RATIO_RANGE[1]:g}]")
     return (vals["eps_d"], vals["cond_d"], vals["eps_b"], vals["cond_b"], vals["gamma"],
             overridden)
 
