@@ -177,12 +177,13 @@ def peer_pysph(sizes=(10000, 40000), steps=20, repeats=3, threads=(1, 2), python
     peer_dir = _default_peer_dir() if peer_dir is None else peer_dir
     python = python or os.environ.get("SPHEHD_PYSPH_PYTHON") or \
         os.path.join(str(peer_dir), ".venv", "bin", "python")
+    from .params import ConfigError
     if not os.path.exists(os.path.join(str(peer_dir), "run_case.py")):
-        raise FileNotFoundError(f"PySPH peer scripts not found in {peer_dir} "
-                                "(set --peer-dir or SPHEHD_PYSPH_DIR)")
+        raise ConfigError(f"--peer-dir: PySPH peer scripts (run_case.py) not found in "
+                          f"{peer_dir} (set --peer-dir or SPHEHD_PYSPH_DIR)")
     if not os.path.exists(str(python)):
-        raise FileNotFoundError(f"no PySPH python at {python}: run the peer's setup.sh, then "
-                                "pass --peer-python or set SPHEHD_PYSPH_PYTHON")
+        raise ConfigError(f"--peer-python: no PySPH python at {python}: run the peer's "
+                          "setup.sh, then pass --peer-python or set SPHEHD_PYSPH_PYTHON")
     rows = []
     with tempfile.TemporaryDirectory() as work:
         # compile PySPH's generated code once per scheme (not timed)

@@ -126,3 +126,13 @@ def test_bench_scaling_plot(tmp_path):
            "scaling_exponent_by_case": {"taylor_green": 1.0}}
     plot_scaling(res, tmp_path / "s.png")
     assert (tmp_path / "s.png").stat().st_size > 5000
+
+
+def test_bench_peer_missing_paths_are_named_errors(tmp_path, capsys):
+    from sphehd.cli import main
+    assert main(["bench", "--peer", "pysph", "--peer-dir", str(tmp_path)]) == 2
+    assert "--peer-dir" in capsys.readouterr().err
+    (tmp_path / "run_case.py").write_text("")
+    assert main(["bench", "--peer", "pysph", "--peer-dir", str(tmp_path),
+                 "--peer-python", str(tmp_path / "nope")]) == 2
+    assert "--peer-python" in capsys.readouterr().err
