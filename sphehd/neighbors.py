@@ -202,6 +202,14 @@ def _gather_rows(x_all, order):
     return xs
 
 
+@njit(cache=True, inline="always")
+def _cell_window(coords, i, ncx, ncy):
+    """The 3 x 3 cells around point i's cell, clipped to the grid: (x0, x1, y0, y1)."""
+    cx = coords[i, 0]
+    cy = coords[i, 1]
+    return max(cx - 1, 0), min(cx + 1, ncx - 1), max(cy - 1, 0), min(cy + 1, ncy - 1)
+
+
 @njit(parallel=True, cache=True)
 def _count_2d(x_all, xs, n, coords, order, start, ncx, ncy, rc2):
     """2D count pass. The three cells of a cell row are consecutive in the sorted
@@ -214,11 +222,8 @@ def _count_2d(x_all, xs, n, coords, order, start, ncx, ncy, rc2):
         c = 0
         xi = x_all[i, 0]
         yi = x_all[i, 1]
-        cx = coords[i, 0]
-        cy = coords[i, 1]
-        x0 = max(cx - 1, 0)
-        x1 = min(cx + 1, ncx - 1)
-        for yy in range(max(cy - 1, 0), min(cy + 1, ncy - 1) + 1):
+        x0, x1, y0, y1 = _cell_window(coords, i, ncx, ncy)
+        for yy in range(y0, y1 + 1):
             for k in range(start[yy * ncx + x0], start[yy * ncx + x1 + 1]):
                 ex = xi - xs[k, 0]
                 ey = yi - xs[k, 1]
@@ -241,12 +246,9 @@ def _fill_2d(x_all, xs, n, coords, order, start, ncx, ncy, rc2, ptr, h, kind,
         for i in range(ch * n // nchunk, (ch + 1) * n // nchunk):
             xi = x_all[i, 0]
             yi = x_all[i, 1]
-            cx = coords[i, 0]
-            cy = coords[i, 1]
-            x0 = max(cx - 1, 0)
-            x1 = min(cx + 1, ncx - 1)
+            x0, x1, y0, y1 = _cell_window(coords, i, ncx, ncy)
             m = 0
-            for yy in range(max(cy - 1, 0), min(cy + 1, ncy - 1) + 1):
+            for yy in range(y0, y1 + 1):
                 for k in range(start[yy * ncx + x0], start[yy * ncx + x1 + 1]):
                     ex = xi - xs[k, 0]
                     ey = yi - xs[k, 1]

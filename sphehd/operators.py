@@ -107,6 +107,17 @@ def store_corrected(Linv, i, g, use_corr, out):
             out[i, a] = g[a]
 
 
+@njit(cache=True, inline="always")
+def store_corrected_2d(Linv, i, g0, g1, use_corr, out):
+    """out[i] = Linv[i] @ (g0, g1) (Bonet-Lok corrected) or (g0, g1): the 2D paths."""
+    if use_corr:
+        out[i, 0] = Linv[i, 0, 0] * g0 + Linv[i, 0, 1] * g1
+        out[i, 1] = Linv[i, 1, 0] * g0 + Linv[i, 1, 1] * g1
+    else:
+        out[i, 0] = g0
+        out[i, 1] = g1
+
+
 def correction_matrices(ptr, col, dx, r, dwdr, vol_all, n):
     """Bonet-Lok matrices B_i^-1, shape (n, dim, dim)."""
     if dx.shape[1] == 2:
@@ -184,12 +195,7 @@ def _gradient_2d(ptr, col, dx, r, dwdr, f_all, vol_all, n, Linv, use_corr):
             f = vol_all[j] * (f_all[j] - fi) * dwdr[k] / r[k]
             g0 += f * dx[k, 0]
             g1 += f * dx[k, 1]
-        if use_corr:
-            out[i, 0] = Linv[i, 0, 0] * g0 + Linv[i, 0, 1] * g1
-            out[i, 1] = Linv[i, 1, 0] * g0 + Linv[i, 1, 1] * g1
-        else:
-            out[i, 0] = g0
-            out[i, 1] = g1
+        store_corrected_2d(Linv, i, g0, g1, use_corr, out)
     return out
 
 
@@ -342,12 +348,7 @@ def _weighted_gradient_2d(ptr, col, dx, r, dwdr, f_all, vol_all, a_all, n, Linv,
             g1 += f * dx[k, 1]
         g0 /= vol_all[i]
         g1 /= vol_all[i]
-        if use_corr:
-            out[i, 0] = Linv[i, 0, 0] * g0 + Linv[i, 0, 1] * g1
-            out[i, 1] = Linv[i, 1, 0] * g0 + Linv[i, 1, 1] * g1
-        else:
-            out[i, 0] = g0
-            out[i, 1] = g1
+        store_corrected_2d(Linv, i, g0, g1, use_corr, out)
     return out
 
 

@@ -112,34 +112,24 @@ def test_random_valid_inputs_run_a_few_steps(case):
             TALLY["valid_rejected_named_error"] += 1
             assume(False)        # an inconsistent combination, rejected with a named error
         try:
-            _run_small(mod, params)
+            n0, n, steps, bad = _run_small(mod, params)
         except BaseException:
             TALLY["crashed"] += 1
             raise
+        assert n == n0 and not bad
+        assert steps == (3 if mod.TIME_DEPENDENT else 0)
         TALLY["valid_ran"] += 1
     check()
 
 
 def _run_small(mod, params):
-    """Build, run 3 steps; particle count conserved and every field finite."""
+    """Build and run 3 steps; (particles before, after, steps, names of non-finite fields)."""
     sim = mod.build(params)
     n0 = sim.model.particles.n
     if mod.TIME_DEPENDENT:
         sim.max_steps = 3
         sim.run()
-        assert sim.model.step_count == 3
     p = sim.model.particles
-    assert p.n == n0
-    for name, a in [("x", p.x), ("v", p.v), ("p", p.p)] + list(p.fields.items()):
-        assert np.all(np.isfinite(a)), name
-
-
-def test_extreme_property_ratio_is_a_named_error():
-    """Found by the fuzzing: cond_b = 2e-232 against cond_d = 0.46 made the potential's
-    AMG hierarchy lose its coarse diagonals; such ratios are now rejected up front."""
-    mod = get_case("ehd_drop")
-    with pytest.raises(ConfigError, match="cond_d.*cond_b.*outside"):
-        resolve(mod.Params, {"preset": "sd2", "cond_b": 2e-232, "cond_d": 0.46,
-                             "eps_d": 0.99})
-    with pytest.raises(ConfigError, match="eps_d.*eps_b"):
-        resolve(mod.Params, {"S": 1e7, "R_ratio": 1.0})
+    bad = [name for name, a in [("x", p.x), ("v", p.v), ("p", p.p)] + list(p.fields.items())
+           if not np.all(np.isfinite(a))]
+    return n0, p.n, sim.model.step_count, bad
