@@ -170,6 +170,10 @@ def solve(A, b, x0=None, rtol=None, method=None, amg=None, nullspace_constant=Fa
     the right-hand side would have without cancellation (e.g. for the PPE that of
     V |v|/(h dt)); residuals below 1e-10 b_scale count as converged, so a right-hand side
     that is round-off (an exactly divergence-free start) does not chase noise.
+
+    When the hierarchy is (re)built, the solver keeps ``A`` itself, not a copy, as the
+    matrix it was built from (the cycle works on its arrays): do not modify ``A`` in
+    place after passing it; assemble a new matrix instead.
     """
     if solver is None:
         solver = LinearSolver(name, method=method or "bicgstab", amg=amg or "sa",
