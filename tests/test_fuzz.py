@@ -133,3 +133,14 @@ def _run_small(mod, params):
     bad = [name for name, a in [("x", p.x), ("v", p.v), ("p", p.p)] + list(p.fields.items())
            if not np.all(np.isfinite(a))]
     return n0, p.n, sim.model.step_count, bad
+
+
+def test_extreme_property_ratio_is_a_named_error():
+    """Found by the fuzzing: cond_b = 2e-232 against cond_d = 0.46 made the potential's
+    AMG hierarchy lose its coarse diagonals; such ratios are now rejected up front."""
+    mod = get_case("ehd_drop")
+    with pytest.raises(ConfigError, match="cond_d.*cond_b.*outside"):
+        resolve(mod.Params, {"preset": "sd2", "cond_b": 2e-232, "cond_d": 0.46,
+                             "eps_d": 0.99})
+    with pytest.raises(ConfigError, match="eps_d.*eps_b"):
+        resolve(mod.Params, {"S": 1e7, "R_ratio": 1.0})
