@@ -6,11 +6,13 @@ the Basilisk reference and 2D small-deformation theory.
     python examples/droplet_ehd.py                      # V8 case 1 at 40 x 40 to t = 1 s (1-2 minutes)
     python examples/droplet_ehd.py --tc-case 3 --resolution 60 --t-end 4
     python examples/droplet_ehd.py --case ehd_drop --preset sd4 --resolution 120
-    python examples/droplet_ehd.py --case ehd_drop --runs runs/sd1-120 --out sd1.png
+    python examples/droplet_ehd.py --variant 2 --out runs/v8-2   # run folder, as sphehd run --out
+    python examples/droplet_ehd.py --case ehd_drop --runs runs/sd1-120 --figure sd1.png
 
 Writes the run folder (metrics.json, series.csv, final.npz, run.log; snapshots and
-ParaView files with --snapshot-dt) and a PNG. ``--runs`` plots existing run folders
-instead of running.
+ParaView files with --snapshot-dt) and a PNG in it (or at ``--figure``). ``--runs`` plots
+existing run folders instead of running. From a notebook: ``from examples.droplet_ehd
+import main; main(["--resolution", "32"])``.
 """
 import argparse
 from pathlib import Path
@@ -28,10 +30,11 @@ from sphehd.runner import run_case  # noqa: E402
 REF = Path(__file__).resolve().parents[2] / "shared" / "reference"
 
 
-def main():
+def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--case", default="ehd_tc", choices=["ehd_tc", "ehd_drop"])
-    ap.add_argument("--tc-case", type=int, default=1, choices=[1, 2, 3],
+    ap.add_argument("--variant", "--tc-case", dest="tc_case", type=int, default=1,
+                    choices=[1, 2, 3],
                     help="ehd_tc: thesis case (1 vertical field, 2 horizontal, 3 vertical)")
     ap.add_argument("--preset", default="sd1", choices=["sd1", "sd2", "sd3", "sd4", "sd5"])
     ap.add_argument("--resolution", type=int, default=None,
@@ -43,14 +46,19 @@ def main():
     ap.add_argument("--runs", nargs="*", default=None)
     ap.add_argument("--reference", default=None,
                     help="Basilisk D(t) CSV (default: shared/reference for the preset)")
-    ap.add_argument("--out", default=None, help="figure file (default RUN/droplet_ehd.png)")
-    args = ap.parse_args()
+    ap.add_argument("--out", default=None,
+                    help="run folder, as for sphehd run (default runs/droplet_ehd-...); a "
+                         "path ending in .png is taken as --figure")
+    ap.add_argument("--figure", default=None, help="figure file (default RUN/droplet_ehd.png)")
+    args = ap.parse_args(argv)
+    if args.out and args.out.endswith(".png"):
+        args.figure, args.out = args.out, None
     runs = args.runs
     if args.case == "ehd_tc":
         return coupled(args)
     if not runs:
         res = args.resolution or 80
-        out = Path("runs") / f"droplet_ehd-{args.preset}-{res}"
+        out = Path(args.out or f"runs/droplet_ehd-{args.preset}-{res}")
         run_case("ehd_drop", {"preset": args.preset, "resolution": res,
                               "t_end": args.t_end or 150.0, "E0": args.E0}, out=out,
                  overwrite=True, snapshot_dt=args.snapshot_dt)
@@ -89,7 +97,7 @@ def main():
     a2.set_aspect("equal")
     a2.set_title(f"t = {final['time']:.0f} s (field vertical)")
     fig.tight_layout()
-    out = Path(args.out) if args.out else Path(runs[-1]) / "droplet_ehd.png"
+    out = Path(args.figure) if args.figure else Path(runs[-1]) / "droplet_ehd.png"
     fig.savefig(out, dpi=110)
     print(f"figure: {out}")
 
@@ -98,7 +106,7 @@ def coupled(args):
     runs = args.runs
     if not runs:
         res = args.resolution or 40
-        out = Path("runs") / f"droplet_ehd-tc{args.tc_case}-{res}"
+        out = Path(args.out or f"runs/droplet_ehd-tc{args.tc_case}-{res}")
         run_case("ehd_tc", {"case": args.tc_case, "resolution": res,
                             "t_end": args.t_end or 1.0}, out=out, overwrite=True,
                  snapshot_dt=args.snapshot_dt)
@@ -122,7 +130,7 @@ def coupled(args):
     a2.set_ylim(win[0][1], win[1][1])
     a2.set_title(f"T [K], interface and streamlines at t = {final['time']:.2f} s")
     fig.tight_layout()
-    out = Path(args.out) if args.out else Path(runs[-1]) / "droplet_ehd.png"
+    out = Path(args.figure) if args.figure else Path(runs[-1]) / "droplet_ehd.png"
     fig.savefig(out, dpi=110)
     print(f"figure: {out}")
 

@@ -1,0 +1,21 @@
+"""The README's main example runs end to end at a small size (its flags as in issue 5)."""
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_droplet_ehd_example_small(tmp_path):
+    out = tmp_path / "v8"
+    r = subprocess.run([sys.executable, str(ROOT / "examples" / "droplet_ehd.py"),
+                        "--variant", "1", "--resolution", "32", "--t-end", "0.02",
+                        "--out", str(out)], capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr[-2000:]
+    met = json.loads((out / "metrics.json").read_text())
+    assert met["status"] == "ok" and met["params"]["case"] == 1
+    assert met["params"]["resolution"] == 32
+    assert abs(met["sim_time"] - 0.02) < 1e-9
+    assert (out / "droplet_ehd.png").stat().st_size > 10000
+    assert f"figure: {out / 'droplet_ehd.png'}" in r.stdout
