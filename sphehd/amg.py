@@ -24,32 +24,32 @@ from numba import njit, prange
 N_BLOCKS = 16     # fixed, so results are independent of the number of threads
 
 
+@njit(cache=True, inline="always")
+def _row_dot(indptr, indices, data, x, i):
+    """sum_k A[i, k] x[k] over row i's stored entries."""
+    s = 0.0
+    for k in range(indptr[i], indptr[i + 1]):
+        s += data[k] * x[indices[k]]
+    return s
+
+
 @njit(parallel=True, cache=True)
 def csr_matvec(indptr, indices, data, x, out):
     """out = A x (gather: each row writes only out[i])."""
     for i in prange(out.shape[0]):
-        s = 0.0
-        for k in range(indptr[i], indptr[i + 1]):
-            s += data[k] * x[indices[k]]
-        out[i] = s
+        out[i] = _row_dot(indptr, indices, data, x, i)
 
 
 @njit(parallel=True, cache=True)
 def _residual(indptr, indices, data, x, b, out):
     for i in prange(out.shape[0]):
-        s = b[i]
-        for k in range(indptr[i], indptr[i + 1]):
-            s -= data[k] * x[indices[k]]
-        out[i] = s
+        out[i] = b[i] - _row_dot(indptr, indices, data, x, i)
 
 
 @njit(parallel=True, cache=True)
 def _prolong_add(indptr, indices, data, e, x):
     for i in prange(x.shape[0]):
-        s = 0.0
-        for k in range(indptr[i], indptr[i + 1]):
-            s += data[k] * e[indices[k]]
-        x[i] += s
+        x[i] += _row_dot(indptr, indices, data, e, i)
 
 
 @njit(parallel=True, cache=True)

@@ -39,18 +39,6 @@ def sum_kernel_r(ptr, r, n, w0, h, kind, dim):
     return out
 
 
-@njit(parallel=True, cache=True)
-def sum_kernel(ptr, w, n, w0):
-    """sum_j W_ij including the self term ``w0 = W(0)``."""
-    out = np.empty(n)
-    for i in prange(n):
-        s = w0
-        for k in range(ptr[i], ptr[i + 1]):
-            s += w[k]
-        out[i] = s
-    return out
-
-
 @njit(cache=True, inline="always")
 def _inv_small(B, out):
     """Invert a 1x1, 2x2 or 3x3 matrix into ``out``; identity if (near) singular."""

@@ -19,7 +19,7 @@ def setup(jitter=0.0, n=30, periodic=False):
     g = make_ghosts(x, box, 2 * h)
     x_all = np.concatenate([x, g.x])
     nl = build_neighbors(x_all, x.shape[0], h, WENDLAND_C2)
-    sumw = ops.sum_kernel(nl.ptr, nl.w, nl.n, kernel_w(WENDLAND_C2, 0.0, h, 2))
+    sumw = ops.sum_kernel_r(nl.ptr, nl.r, nl.n, kernel_w(WENDLAND_C2, 0.0, h, 2), h, WENDLAND_C2, 2)
     vol = 1.0 / sumw
     vol_all = vol[g.src_all]
     Linv = ops.correction_matrices(nl.ptr, nl.col, nl.dx, nl.r, nl.dwdr, vol_all, nl.n)
