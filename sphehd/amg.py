@@ -42,8 +42,13 @@ def csr_matvec(indptr, indices, data, x, out):
 
 @njit(parallel=True, cache=True)
 def _residual(indptr, indices, data, x, b, out):
+    # b_i minus each product in turn (not b_i minus the row sum): the rounding the
+    # validated runs were made with
     for i in prange(out.shape[0]):
-        out[i] = b[i] - _row_dot(indptr, indices, data, x, i)
+        s = b[i]
+        for k in range(indptr[i], indptr[i + 1]):
+            s -= data[k] * x[indices[k]]
+        out[i] = s
 
 
 @njit(parallel=True, cache=True)
