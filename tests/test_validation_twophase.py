@@ -33,10 +33,16 @@ def test_hysing_tc1_early_rise_against_basilisk():
     assert abs(m["area_drift"]) < 0.005
 
 
-def test_hysing_tc2_density_ratio_1000_runs():
-    # measured at resolution 32 to t = 0.3: area drift -0.12 %
-    r = run("hysing", resolution=32, t_end=0.3, test_case=2)
-    assert abs(r["metrics"]["area_drift"]) < 0.0018
+def test_hysing_tc2_density_ratio_1000_runs_to_its_end_time():
+    # Issue 8: TC2 (density ratio 1000) to t = 3. Measured at resolution 32 (session 4,
+    # with the declared shifting override): status ok, area drift +0.14 % at t = 3 and
+    # at most 0.40 % on the way; without the override the run stopped at t = 1.50 s (a
+    # particle crossed the side wall), at 40 at t = 1.28 s (blow-up guard).
+    r = run("hysing", resolution=32, test_case=2)
+    m = r["metrics"]
+    assert abs(m["area_drift"]) < 0.0021
+    assert m["area_drift_max"] < 0.006
+    assert m["centroid_y_final"] > 1.0      # the bubble rose from 0.5 (1.0755 measured)
 
 
 @pytest.mark.slow

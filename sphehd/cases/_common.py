@@ -83,7 +83,8 @@ def kinetic_energy(model):
     return 0.5 * float(np.sum(p.m * (p.v**2).sum(axis=1)))
 
 
-def ring_lattice(lo, hi, dx, center, r_rings, r_interface=None):
+def ring_lattice(lo, hi, dx, center, r_rings, r_interface=None, r_core=0.0,
+                 relax_seam=False):
     """Particles on concentric rings (spacing dx, radii (k + 1/2 + s) dx up to ``r_rings``)
     around ``center`` and on the lattice of spacing dx elsewhere in [lo, hi]. The shift s
     puts ``r_interface`` (e.g. the drop radius) midway between two rings (s = 0 when it
@@ -92,15 +93,27 @@ def ring_lattice(lo, hi, dx, center, r_rings, r_interface=None):
     A drop of radius R (R/dx an integer) then has a smooth interface between two rings
     instead of a lattice staircase, whose normals vary by tens of degrees over a kernel
     width and make the curvature noisy in proportion to R/dx.
+
+    The lattice keeps its points at r >= r_out + dx/2 (r_out the outer edge of the last
+    ring), which leaves an annulus about dx/2 short of particles at the seam: the
+    kernel-sum density there is 11 % low on average and down to -20 % (TC2 at 40).
+    ``relax_seam=True`` keeps the points at r >= r_out, which tiles the area, and relaxes
+    the seam (:func:`_relax_seam`; density within -1.6/+1.9 %); with ``r_core`` > 2 dx
+    the rings start there and the lattice fills the core too (the few-particle rings at
+    the centre are irregular: a 0.9 % field error at the centre of ``ehd_cylinder`` in a
+    uniform field, 0.5 % with the core). Both are off by default: the validated results
+    were measured with the plain seam, and the relaxed one changed Hysing TC1 at 40
+    (centroid y(3) 1.0724 -> 1.0403; docs/status.md, session 4).
     """
     from ..state import lattice
     center = np.asarray(center, float)
     pts = []
-    k = 0
     s = 0.0
     if r_interface is not None:
         s = r_interface / dx - np.floor(r_interface / dx)
         s = s - 1.0 if s >= 0.5 else s
+    k = int(np.floor(r_core / dx - s)) if r_core > 2.0 * dx else 0
+    r_in = (k + s) * dx if k > 0 else 0.0
     while (k + 0.5 + s) * dx <= r_rings:
         rad = (k + 0.5 + s) * dx
         m = max(int(round(2 * np.pi * rad / dx)), 1) if rad >= 0.25 * dx else 1
@@ -109,10 +122,47 @@ def ring_lattice(lo, hi, dx, center, r_rings, r_interface=None):
         k += 1
     r_out = (k + s) * dx
     lat = lattice(lo, hi, dx)
-    keep = np.linalg.norm(lat - center, axis=1) >= r_out + 0.5 * dx
+    rl = np.linalg.norm(lat - center, axis=1)
+    keep = (rl >= (r_out if relax_seam else r_out + 0.5 * dx)) | (rl < r_in)
     x = np.concatenate(pts + [lat[keep]])
     inside = np.all((x > np.asarray(lo)) & (x < np.asarray(hi)), axis=1)
-    return x[inside]
+    x = x[inside]
+    if relax_seam:
+        for seam in (r_out, r_in) if r_in > 0 else (r_out,):
+            x = _relax_seam(x, center, seam, dx)
+    return x
+
+
+def _relax_seam(x, center, r_out, dx, iterations=40, h_over_dx=1.5):
+    """Even out the seam between the rings and the lattice: particles within 2 dx of
+    r_out move down the gradient of the kernel sum C_i = dx^2 sum_j W_ij (Fickian
+    shifting, dr = -D grad C with D = 0.1 h^2 per iteration; Lind et al. 2012), the
+    others stay. Used once, when a case builds its particles."""
+    from scipy.spatial import cKDTree
+
+    from ..kernels import dwdr as kernel_dwdr
+    h = h_over_dx * dx
+    rc = 2.0 * h
+    x = x.copy()
+    rad = np.linalg.norm(x - center, axis=1)
+    move = np.flatnonzero(np.abs(rad - r_out) < 2.0 * dx)
+    near = np.flatnonzero(np.abs(rad - r_out) < 2.0 * dx + 2.0 * rc)
+    if move.size == 0:
+        return x
+    loc = np.searchsorted(near, move)
+    for _ in range(iterations):
+        xn = x[near]
+        tree = cKDTree(xn)
+        pairs = tree.query_ball_point(xn[loc], rc)
+        grad = np.zeros((move.size, x.shape[1]))
+        for a, js in enumerate(pairs):
+            d = xn[loc[a]] - xn[js]
+            r = np.linalg.norm(d, axis=1)
+            ok = r > 1e-12
+            grad[a] = np.sum((kernel_dwdr(r[ok], h, x.shape[1]) / r[ok])[:, None] * d[ok],
+                             axis=0) * dx * dx
+        x[move] -= 0.1 * h * h * grad
+    return x
 
 
 SLOW_FLOW_SHIFT = {"shift_alpha": 0.2, "void_relax": 0.05, "void_threshold": 0.02}
@@ -133,12 +183,14 @@ theory 0.0153). Neither is the default: shift_alpha = 0.2 wrecks the CFL-limited
 Taylor-Green case (decay-rate error 315 %)."""
 
 
-def drop_particles(lo, hi, dx, center, R, inside=None):
+def drop_particles(lo, hi, dx, center, R, inside=None, relaxed=False):
     """Particles at rest filling [lo, hi] on a lattice of spacing dx, with rings around a
     drop of radius R at ``center`` (:func:`ring_lattice`, the interface between two rings)
-    and phase 1 inside it (or where ``inside(x)`` is true, e.g. an ellipse)."""
+    and phase 1 inside it (or where ``inside(x)`` is true, e.g. an ellipse). ``relaxed``:
+    rings only within 4 dx of the interface, relaxed seams (see :func:`ring_lattice`)."""
     center = np.asarray(center, float)
-    x = ring_lattice(lo, hi, dx, center, R + 4 * dx, r_interface=R)
+    x = ring_lattice(lo, hi, dx, center, R + 4 * dx, r_interface=R,
+                     r_core=R - 4 * dx if relaxed else 0.0, relax_seam=relaxed)
     mask = inside(x) if inside is not None else np.linalg.norm(x - center, axis=1) < R
     return Particles(x=x, v=np.zeros_like(x), m=np.ones(len(x)), phase=mask.astype(np.int32),
                      id=np.arange(len(x)))
