@@ -19,3 +19,18 @@ def test_droplet_ehd_example_small(tmp_path):
     assert abs(met["sim_time"] - 0.02) < 1e-9
     assert (out / "droplet_ehd.png").stat().st_size > 10000
     assert f"figure: {out / 'droplet_ehd.png'}" in r.stdout
+
+
+def test_ehd_tc_figure_rows_and_times(tmp_path):
+    # the Fig. 9-like figure of issue 5 from a short run with snapshots; a time the run
+    # did not reach is a blank panel, not an error
+    from sphehd.runner import run_case
+    sys.path.insert(0, str(ROOT / "examples"))
+    import ehd_tc_figure
+    rd = tmp_path / "v8"
+    run_case("ehd_tc", {"resolution": 32, "t_end": 0.01}, out=rd, quiet=True,
+             snapshot_dt=0.005)
+    png = tmp_path / "fig.png"
+    ehd_tc_figure.main([str(rd), str(rd), "--times", "0", "0.005", "0.01", "1",
+                        "--out", str(png)])
+    assert png.stat().st_size > 10000
