@@ -47,8 +47,8 @@ def test_hysing_tc2_density_ratio_1000_runs_to_its_end_time():
 
 @pytest.mark.slow
 def test_bubble_breakup_runs_through_breakup():
-    # Not yet reached: at resolution 36 the run fails by t* ~ 1 (PPE stops converging after
-    # the light bubble's particles disorder); see docs/status.md.
+    # Not yet reached: at resolution 36 the run stops at t* = 2.2 with the declared
+    # overrides (t* = 0.52 without); see docs/status.md.
     m = run("bubble_breakup", resolution=120)["metrics"]
     assert abs(m["area_drift"]) <= 0.01
 

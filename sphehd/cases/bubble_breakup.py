@@ -82,6 +82,17 @@ def build(p: Params, numerics=None) -> Simulation:
     return sim
 
 
+def numerics_overrides(p: Params) -> dict:
+    """Declared numerical overrides (SPEC 12): those of Hysing test case 2, the other case
+    at density ratio 1000 (:func:`sphehd.cases.hysing.numerics_overrides` gives the
+    reasons). Measured at resolution 36 (session 4): with the defaults the blow-up guard
+    stopped the run at t = 0.74 s (t* = 0.52); with the overrides a particle crossed the
+    side wall at t = 3.17 s (t* = 2.2), before the break-up: the case does not yet run
+    through."""
+    from ._common import SLOW_FLOW_SHIFT
+    return {"viscous_form": "full_weighted", **SLOW_FLOW_SHIFT}
+
+
 def reference(p: Params) -> dict:
     return {"area_drift": 0.0}
 
