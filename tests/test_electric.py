@@ -149,6 +149,21 @@ def test_ehd_drop_short_run_deforms_the_right_way():
         assert abs(m["area_drift"]) < 5e-3
 
 
+@pytest.mark.slow
+def test_ehd_drop_sd5_80_runs_to_300_s():
+    # Issue 8 item 5. Measured (session 4, void_relax 0.2 declared by ehd_drop): status
+    # ok at t = 300 s, D = -0.2078 (Basilisk -0.219 +/- 4 %), centroid drift 2.07 a,
+    # area drift -0.023 %, 500 s on one thread. With 0.05 it failed at t = 245 s. Not in
+    # the fast subset: SD5 still fails at 40, 48 and 64 (t = 121, 83 and 199 s), so there
+    # is no small size that passes.
+    res = run_case("ehd_drop", dict(preset="sd5", resolution=80, t_end=300.0),
+                   write=False, quiet=True)
+    assert res["status"] == "ok", res["reason"]
+    m = res["metrics"]
+    assert abs(m["D"] / -0.219 - 1) < 0.15
+    assert abs(m["area_drift"]) < 0.005
+
+
 def test_ehd_drop_material_input_errors():
     with pytest.raises(ConfigError, match="R_ratio"):
         run_case("ehd_drop", {"S": 2.0}, write=False, quiet=True)

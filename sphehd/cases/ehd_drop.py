@@ -208,10 +208,18 @@ def surface_u_theta(model, center, a):
 
 
 def numerics_overrides(p: Params) -> dict:
-    return dict(SLOW_FLOW_SHIFT)
+    return {**SLOW_FLOW_SHIFT, "void_relax": 0.2}
 
 
-numerics_overrides.__doc__ = SLOW_FLOW_SHIFT_REASON
+numerics_overrides.__doc__ = SLOW_FLOW_SHIFT_REASON + """
+
+For ``ehd_drop`` the density term is 0.2 instead of 0.05 (session 4). With 0.05, SD5 at
+resolution 80 failed at t = 245 s every time: the drop drifts sideways (as in Basilisk,
+SPEC V3) until its circulation reaches a bottom corner, where a particle 0.2-0.3 dx from
+the side wall sat at a pressure 1 Pa below its neighbours and the velocity there grew by
+e every second. With 0.2 SD5 runs to t = 300 s. The same change moved D at resolution 80
+by -0.7 % (SD1), +1.3 % (SD2) and -1.2 % (SD4). The SD1, SD2 and SD4 runs at 240 in
+docs/status.md were made with 0.05."""
 
 
 def build(p: Params, numerics=None) -> Simulation:
