@@ -43,14 +43,14 @@ def main():
         ax.set_yticks([])
         m = met["metrics"] or {}
         ref = met["reference"].get("D_basilisk")
-        title = f"{met['params']['preset'].upper()}  D = {m.get('D', float('nan')):.3f}" \
+        title = f"{met['params']['preset'].upper()} ({met['params']['resolution']})  " \
+            f"D = {m.get('D', float('nan')):.3f}" \
             if met["status"] == "ok" else \
             f"{met['params']['preset'].upper()} failed at t = {met['sim_time']:.0f} s"
         if ref:
             title += f"\n(Basilisk {ref:.3f})"
         ax.set_title(title, fontsize=9)
-    fig.suptitle("field vertical; resolution "
-                 f"{sphehd.load(args.runs[0])['metrics']['params']['resolution']}", fontsize=9)
+    fig.suptitle("field vertical; resolution in brackets", fontsize=9)
     fig.tight_layout()
     fig.savefig(args.out, dpi=75)
     print(f"figure: {Path(args.out)}")
