@@ -133,6 +133,17 @@ def test_ehd_cylinder_128_R3():
     assert m["E_inside_error"] < 0.0112
 
 
+def test_ehd_cylinder_uniform_field_shows_the_ring_lattice_seam():
+    # R = 1 is a uniform field, so the error is the lattice's alone. Measured at 128
+    # (session 4): plain rings 1.27 % max / 0.97 % mean (the seam's density hole acts as a
+    # resistive ring), relaxed seam with a lattice core 0.34 % / 0.12 %.
+    plain = run("ehd_cylinder", resolution=128, R_ratio=1.0)
+    relaxed = run("ehd_cylinder", resolution=128, R_ratio=1.0, layout="rings_relaxed")
+    assert relaxed["E_inside_error"] < 0.0052
+    assert relaxed["E_inside_mean_error"] < 0.0018
+    assert plain["E_inside_mean_error"] > 3 * relaxed["E_inside_mean_error"]
+
+
 def test_ehd_drop_short_run_deforms_the_right_way():
     """SD1 (R > S) turns prolate with equator-to-pole surface flow, SD4 (R < S) oblate with
     pole-to-equator flow, within the first seconds at resolution 48 (measured D at t = 6 s:

@@ -42,6 +42,9 @@ class Params:
     L_over_a: float = param(16.0, low=4.0, high=100.0, doc="box side over a")
     E0: float = param(1.0, unit="V/m", low=0.0, low_open=True, doc="applied field")
     resolution: int = param(512, low=16, high=8000, doc="particles across L")
+    layout: str = param("rings", choices=("rings", "rings_relaxed"),
+                        doc="rings around the inclusion (rings_relaxed: relaxed seam and a "
+                            "lattice core; see cases._common.ring_lattice)")
 
     def validate(self):
         if self.resolution / self.L_over_a < 4:
@@ -60,7 +63,8 @@ def build(p: Params, numerics=None) -> Simulation:
     L = p.L_over_a * p.a
     dx = L / p.resolution
     c = np.array([L / 2, L / 2])
-    parts = drop_particles((0.0, 0.0), (L, L), dx, c, p.a)
+    parts = drop_particles((0.0, 0.0), (L, L), dx, c, p.a,
+                           relaxed=p.layout == "rings_relaxed")
     fluids = [Fluid(rho=1.0, mu=1.0, eps=1.0, cond=1.0),
               Fluid(rho=1.0, mu=1.0, eps=1.0, cond=p.R_ratio)]
     el = ElectricField({"y-": ScalarBC("dirichlet", p.E0 * L / 2),

@@ -51,8 +51,10 @@ class Params:
     t_end: float = param(1.0, unit="s", low=0.0, low_open=True, doc="end time")
     pressure_bc: str = param("mean_zero", choices=("mean_zero", "dirichlet_top"),
                              doc="pressure condition")
-    layout: str = param("rings", choices=("rings", "lattice"),
-                        doc="initial particles: rings around the drop, or a plain lattice")
+    layout: str = param("rings", choices=("rings", "rings_relaxed", "lattice"),
+                        doc="initial particles: rings around the drop (rings_relaxed: "
+                            "relaxed seam and a lattice core, see ring_lattice), or a "
+                            "plain lattice")
 
     def validate(self):
         dx = self.dx or self.L_over_R * self.R / self.resolution
@@ -79,8 +81,10 @@ def build(p: Params, numerics=None) -> Simulation:
     n_side = max(int(round(L / dx)), 1)
     L = n_side * dx
     c = np.array([L / 2, L / 2])
-    if p.layout == "rings":
-        x = ring_lattice((0.0, 0.0), (L, L), dx, c, p.R + 4 * dx, r_interface=p.R)
+    if p.layout in ("rings", "rings_relaxed"):
+        rel = p.layout == "rings_relaxed"
+        x = ring_lattice((0.0, 0.0), (L, L), dx, c, p.R + 4 * dx, r_interface=p.R,
+                         r_core=p.R - 4 * dx if rel else 0.0, relax_seam=rel)
     else:
         x = lattice((0.0, 0.0), (L, L), dx)
     parts = Particles(x=x, v=np.zeros_like(x), m=np.ones(len(x)),
