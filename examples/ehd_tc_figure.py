@@ -11,6 +11,7 @@ circle (dashed), the time and D along the field (second moments, SPEC 7). The sn
 nearest each requested time is used; a time the run did not reach is left blank.
 """
 import argparse
+import json
 from pathlib import Path
 
 import matplotlib
@@ -44,6 +45,9 @@ def main(argv=None):
     for row, rd in zip(axes, args.runs):
         run = sphehd.load(rd)
         met = run["metrics"]
+        if met is None:        # still running: parameters from params.json
+            met = {"params": json.loads((Path(rd) / "params.json").read_text()),
+                   "status": "running"}
         prm = met["params"]
         a, L = prm["R_drop"], prm["L"]
         snaps = list(run["snapshots"])
@@ -72,10 +76,12 @@ def main(argv=None):
             ax.set_ylim(win[0][1], win[1][1])
             D = np.interp(snap["time"], s["t"], s["D_field"]) if "D_field" in s else np.nan
             ax.set_title(f"t = {snap['time']:.2f} s, D = {D:+.3f}", fontsize=7)
-        row[0].set_ylabel(f"case {prm['case']}\n({met['status']})", fontsize=8)
+        status = met["status"]
+        if str(met.get("reason", "")).startswith("interrupted"):
+            status = f"stopped at t = {met.get('sim_time', float('nan')):.2f} s"
+        row[0].set_ylabel(f"case {prm['case']}\n({status})", fontsize=8)
     fig.colorbar(sc, ax=axes, shrink=0.6, label="T (K)")
-    fig.suptitle(f"ehd_tc (V8), resolution {sphehd.load(args.runs[0])['metrics']['params']['resolution']}; "
-                 "hot wall on top", fontsize=9)
+    fig.suptitle(f"ehd_tc (V8), resolution {prm['resolution']}; hot wall on top", fontsize=9)
     fig.savefig(args.out, dpi=70)
     print(f"figure: {Path(args.out)}")
     return args.out
