@@ -30,7 +30,7 @@ from ..physics.interface import InterfaceGeometry
 from ..physics.surface_tension import SurfaceTension
 from ..simulation import Simulation
 from ..state import Particles, lattice
-from ._common import Tolerance, ring_lattice, tolerance_table_doc
+from ._common import Tolerance, drop_particles, tolerance_table_doc
 
 NAME = "laplace"
 REFERENCE_LENGTH = "box side L"
@@ -81,15 +81,14 @@ def build(p: Params, numerics=None) -> Simulation:
     n_side = max(int(round(L / dx)), 1)
     L = n_side * dx
     c = np.array([L / 2, L / 2])
-    if p.layout in ("rings", "rings_relaxed"):
-        rel = p.layout == "rings_relaxed"
-        x = ring_lattice((0.0, 0.0), (L, L), dx, c, p.R + 4 * dx, r_interface=p.R,
-                         r_core=p.R - 4 * dx if rel else 0.0, relax_seam=rel)
-    else:
+    if p.layout == "lattice":
         x = lattice((0.0, 0.0), (L, L), dx)
-    parts = Particles(x=x, v=np.zeros_like(x), m=np.ones(len(x)),
-                      phase=(np.linalg.norm(x - c, axis=1) < p.R).astype(np.int32),
-                      id=np.arange(len(x)))
+        parts = Particles(x=x, v=np.zeros_like(x), m=np.ones(len(x)),
+                          phase=(np.linalg.norm(x - c, axis=1) < p.R).astype(np.int32),
+                          id=np.arange(len(x)))
+    else:
+        parts = drop_particles((0.0, 0.0), (L, L), dx, c, p.R,
+                               relaxed=p.layout == "rings_relaxed")
     box = Box((0.0, 0.0), (L, L))
     pres = {"y+": ScalarBC("dirichlet", 0.0)} if p.pressure_bc == "dirichlet_top" else {}
     fluids = [Fluid(rho=p.rho_b, mu=p.mu_b), Fluid(rho=p.rho_d, mu=p.mu_d)]
