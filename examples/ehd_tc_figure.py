@@ -6,8 +6,8 @@ al., Energies 2022): one row per ``sphehd run ehd_tc`` folder, one column per ti
     python examples/ehd_tc_figure.py runs/v8-1-120 runs/v8-2-120 runs/v8-3-120 \\
         --out docs/figures/ehd_tc_120.png
 
-Each panel: the C = 0.5 interface (red) over the temperature of the particles, the initial
-circle (dashed), the time and D along the field (second moments, SPEC 7). The snapshot
+Each panel, centred on the drop: the C = 0.5 interface (red) over the temperature of the
+particles, the initial circle (dashed), the time and D along the field (second moments, SPEC 7). The snapshot
 nearest each requested time is used; a time the run did not reach is left blank.
 """
 import argparse
@@ -62,16 +62,17 @@ def main(argv=None):
             if snap is None:
                 ax.set_title(f"t = {t:g} s: not reached", fontsize=7)
                 continue
-            c = np.array([L / 2, L / 2])
-            win = (c - 2.2 * a, c + 2.2 * a)
+            c0 = np.array([L / 2, L / 2])
             xs = np.asarray(snap["x"])
+            c = np.mean(xs[np.asarray(snap["phase"]) == 1], axis=0)   # follow the drop
+            win = (c - 2.2 * a, c + 2.2 * a)
             near = np.all(np.abs(xs - c) < 2.3 * a, axis=1)
             sub = {"x": xs[near], "T": np.asarray(snap["T"])[near]}
             sc = plotting.plot_particles(ax, sub, "T", cmap="coolwarm", s=3, colorbar=False,
                                          vmin=prm["T_bottom"], vmax=prm["T_top"])
             plotting.plot_interface(ax, snap, window=win, colors="C3", linewidths=1.2)
             th = np.linspace(0, 2 * np.pi, 200)
-            ax.plot(c[0] + a * np.cos(th), c[1] + a * np.sin(th), "k--", lw=0.4)
+            ax.plot(c0[0] + a * np.cos(th), c0[1] + a * np.sin(th), "k--", lw=0.4)
             ax.set_xlim(win[0][0], win[1][0])
             ax.set_ylim(win[0][1], win[1][1])
             D = np.interp(snap["time"], s["t"], s["D_field"]) if "D_field" in s else np.nan
