@@ -81,7 +81,8 @@ def main(argv=None):
         if str(met.get("reason", "")).startswith("interrupted"):
             status = f"stopped at t = {met.get('sim_time', float('nan')):.2f} s"
         row[0].set_ylabel(f"case {prm['case']}\n({status})", fontsize=8)
-    fig.colorbar(sc, ax=axes, shrink=0.6, label="T (K)")
+    if sc is not None:         # at least one panel was drawn
+        fig.colorbar(sc, ax=axes, shrink=0.6, label="T (K)")
     fig.suptitle(f"ehd_tc (V8), resolution {prm['resolution']}; hot wall on top", fontsize=9)
     fig.savefig(args.out, dpi=70)
     print(f"figure: {Path(args.out)}")

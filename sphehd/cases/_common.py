@@ -183,6 +183,12 @@ theory 0.0153). Neither is the default: shift_alpha = 0.2 wrecks the CFL-limited
 Taylor-Green case (decay-rate error 315 %)."""
 
 
+# Declared overrides of the density-ratio-1000 cases (hysing test case 2, bubble_breakup):
+# the density-weighted viscous form and the drops' shifting (hysing.numerics_overrides
+# gives the measured reasons).
+HIGH_DENSITY_RATIO = {"viscous_form": "full_weighted", **SLOW_FLOW_SHIFT}
+
+
 def drop_particles(lo, hi, dx, center, R, inside=None, relaxed=False):
     """Particles at rest filling [lo, hi] on a lattice of spacing dx, with rings around a
     drop of radius R at ``center`` (:func:`ring_lattice`, the interface between two rings)

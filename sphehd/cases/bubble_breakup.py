@@ -28,7 +28,7 @@ from ..physics import Gravity, Viscosity
 from ..physics.interface import InterfaceGeometry
 from ..physics.surface_tension import SurfaceTension
 from ..simulation import Simulation
-from ._common import Tolerance, drop_particles, tolerance_table_doc
+from ._common import HIGH_DENSITY_RATIO, Tolerance, drop_particles, tolerance_table_doc
 
 NAME = "bubble_breakup"
 REFERENCE_LENGTH = "box width 6r"
@@ -89,8 +89,7 @@ def numerics_overrides(p: Params) -> dict:
     stopped the run at t = 0.74 s (t* = 0.52); with the overrides a particle crossed the
     side wall at t = 3.17 s (t* = 2.2), before the break-up: the case does not yet run
     through."""
-    from ._common import SLOW_FLOW_SHIFT
-    return {"viscous_form": "full_weighted", **SLOW_FLOW_SHIFT}
+    return dict(HIGH_DENSITY_RATIO)
 
 
 def reference(p: Params) -> dict:

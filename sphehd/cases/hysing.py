@@ -29,7 +29,7 @@ from ..physics import Gravity, Viscosity
 from ..physics.interface import InterfaceGeometry
 from ..physics.surface_tension import SurfaceTension
 from ..simulation import Simulation
-from ._common import Tolerance, drop_particles, tolerance_table_doc
+from ._common import HIGH_DENSITY_RATIO, Tolerance, drop_particles, tolerance_table_doc
 
 NAME = "hysing"
 REFERENCE_LENGTH = "box width"
@@ -106,10 +106,7 @@ def numerics_overrides(p: Params) -> dict:
       t = 3 (session 4; the density term alone also reached t = 3, with 1 m/s along the
       side walls).
     """
-    if p.test_case != 2:
-        return {}
-    from ._common import SLOW_FLOW_SHIFT
-    return {"viscous_form": "full_weighted", **SLOW_FLOW_SHIFT}
+    return dict(HIGH_DENSITY_RATIO) if p.test_case == 2 else {}
 
 
 def reference(p: Params) -> dict:
