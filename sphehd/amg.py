@@ -19,9 +19,11 @@ the code assembles.
 from __future__ import annotations
 
 import numpy as np
+import scipy.sparse as sp
 from numba import njit, prange
 
 N_BLOCKS = 16     # fixed, so results are independent of the number of threads
+COARSE_RCOND = 1e-10   # see ParallelVCycle
 
 
 @njit(cache=True, inline="always")
@@ -64,8 +66,12 @@ def _copy(src, dst):
 
 
 @njit(parallel=True, cache=True)
-def _hybrid_gs(indptr, indices, data, dinv, x, b, xold, nb, forward):
-    """One hybrid Gauss-Seidel sweep; ``xold`` holds x from before the sweep."""
+def _hybrid_gs(indptr, indices, data, split, dinv, x, b, xold, nb, forward):
+    """One hybrid Gauss-Seidel sweep; ``xold`` holds x from before the sweep.
+
+    The rows are in the layout of :func:`_split_rows`: entries in the row's own block
+    first (up to ``split[i]``), then those in other blocks, then the diagonal, so the
+    inner loops test nothing (the per-entry block test made the sweep 1.7x a product)."""
     n = x.shape[0]
     for blk in prange(nb):
         lo = blk * n // nb
@@ -73,15 +79,137 @@ def _hybrid_gs(indptr, indices, data, dinv, x, b, xold, nb, forward):
         for t in range(hi - lo):
             i = lo + t if forward else hi - 1 - t
             s = b[i]
+            for k in range(indptr[i], split[i]):
+                s -= data[k] * x[indices[k]]
+            for k in range(split[i], indptr[i + 1] - 1):
+                s -= data[k] * xold[indices[k]]
+            x[i] = s * dinv[i]
+
+
+@njit(parallel=True, cache=True)
+def _split_rows(indptr, indices, data, nb, out_indices, out_data, split, dinv):
+    """Reorder each row of a CSR matrix for :func:`_hybrid_gs`: the off-diagonal entries
+    whose column lies in the row's block, then the other off-diagonal entries, then the
+    diagonal (last). Returns False when a row has no diagonal or a zero one."""
+    n = indptr.shape[0] - 1
+    ok = np.ones(nb, dtype=np.bool_)
+    for blk in prange(nb):
+        lo = blk * n // nb
+        hi = (blk + 1) * n // nb
+        for i in range(lo, hi):
+            w = indptr[i]
+            d = 0.0
             for k in range(indptr[i], indptr[i + 1]):
                 j = indices[k]
-                if j == i:
-                    continue
-                if lo <= j < hi:
-                    s -= data[k] * x[j]
-                else:
-                    s -= data[k] * xold[j]
-            x[i] = s * dinv[i]
+                if j != i and lo <= j < hi:
+                    out_indices[w] = j
+                    out_data[w] = data[k]
+                    w += 1
+            split[i] = w
+            for k in range(indptr[i], indptr[i + 1]):
+                j = indices[k]
+                if j < lo or j >= hi:
+                    out_indices[w] = j
+                    out_data[w] = data[k]
+                    w += 1
+            for k in range(indptr[i], indptr[i + 1]):
+                if indices[k] == i:
+                    d += data[k]
+            if w + 1 != indptr[i + 1] or d == 0.0:
+                ok[blk] = False
+                d = 1.0
+            else:
+                out_indices[w] = i
+                out_data[w] = d
+            dinv[i] = 1.0 / d
+    return ok.all()
+
+
+@njit(parallel=True, cache=True)
+def _dot(a, b):
+    """a . b summed over N_BLOCKS fixed blocks, then the blocks in order: the same
+    rounding with any number of threads."""
+    n = a.shape[0]
+    part = np.zeros(N_BLOCKS)
+    for blk in prange(N_BLOCKS):
+        s = 0.0
+        for i in range(blk * n // N_BLOCKS, (blk + 1) * n // N_BLOCKS):
+            s += a[i] * b[i]
+        part[blk] = s
+    t = 0.0
+    for blk in range(N_BLOCKS):
+        t += part[blk]
+    return t
+
+
+@njit(parallel=True, cache=True)
+def _residual_vec(indptr, indices, data, x, b, out):
+    for i in prange(out.shape[0]):
+        s = 0.0
+        for k in range(indptr[i], indptr[i + 1]):
+            s += data[k] * x[indices[k]]
+        out[i] = b[i] - s
+
+
+@njit(parallel=True, cache=True)
+def _cg_update(x, r, p, q, alpha):
+    """x += alpha p, r -= alpha q; returns |r|^2 (fixed blocks, as :func:`_dot`)."""
+    n = x.shape[0]
+    part = np.zeros(N_BLOCKS)
+    for blk in prange(N_BLOCKS):
+        s = 0.0
+        for i in range(blk * n // N_BLOCKS, (blk + 1) * n // N_BLOCKS):
+            x[i] += alpha * p[i]
+            r[i] -= alpha * q[i]
+            s += r[i] * r[i]
+        part[blk] = s
+    t = 0.0
+    for blk in range(N_BLOCKS):
+        t += part[blk]
+    return t
+
+
+@njit(parallel=True, cache=True)
+def _cg_direction(p, z, beta):
+    for i in prange(p.shape[0]):
+        p[i] = z[i] + beta * p[i]
+
+
+def pcg(A, b, x0, M, rtol, atol, maxiter):
+    """Preconditioned conjugate gradients (Hestenes & Stiefel 1952) with the products,
+    the V-cycle and the vector updates in parallel Numba kernels (SciPy's ``cg`` spent
+    about 0.3 ms per iteration at 58k unknowns in NumPy calls between them).
+
+    Same stopping rule as SciPy's ``cg``: stop when |r| < max(atol, rtol |b|), checked
+    before each preconditioner application; ``x0`` None starts from zero. Returns
+    ``(x, iterations, |r|, converged)`` with r the recursively updated residual.
+    """
+    n = b.shape[0]
+    b = np.ascontiguousarray(b, dtype=np.float64)
+    tol = max(float(atol), float(rtol) * float(np.sqrt(_dot(b, b))))
+    x = np.zeros(n) if x0 is None else np.array(x0, dtype=np.float64)
+    r = np.empty(n)
+    _residual_vec(A.indptr, A.indices, A.data, x, b, r)
+    rr = _dot(r, r)
+    p = np.empty(n)
+    q = np.empty(n)
+    rho_prev = 0.0
+    for it in range(maxiter):
+        if np.sqrt(rr) < tol:
+            return x, it, float(np.sqrt(rr)), True
+        z = M.matvec_inplace(r)
+        rho = _dot(r, z)
+        if it == 0:
+            p[:] = z
+        else:
+            _cg_direction(p, z, rho / rho_prev)
+        csr_matvec(A.indptr, A.indices, A.data, p, q)
+        pq = _dot(p, q)
+        if not pq > 0.0:      # breakdown (or NaN): not SPD in this direction
+            return x, it + 1, float(np.sqrt(rr)), False
+        rr = _cg_update(x, r, p, q, rho / pq)
+        rho_prev = rho
+    return x, maxiter, float(np.sqrt(rr)), bool(np.sqrt(rr) < tol)
 
 
 class _Csr:
@@ -91,9 +219,10 @@ class _Csr:
     PPE). SciPy's int32 index arrays (non-negative) are reinterpreted as uint32 without
     a copy, and the values are used in place, so the cycle holds no second copy of
     the matrices."""
-    __slots__ = ("indptr", "indices", "data", "shape")
+    __slots__ = ("indptr", "indices", "data", "shape", "split")
 
     def __init__(self, M, dtype=np.float64):
+        self.split = None
         M = M.tocsr()
         if not M.has_sorted_indices:
             M.sort_indices()
@@ -102,6 +231,22 @@ class _Csr:
         self.data = M.data if M.data.dtype == dtype and M.data.flags.c_contiguous \
             else np.ascontiguousarray(M.data, dtype=dtype)
         self.shape = M.shape
+
+
+def _split(a: _Csr, nb: int):
+    """A copy of ``a`` in the row layout of :func:`_split_rows`, and 1 / its diagonal."""
+    n = a.shape[0]
+    out = _Csr.__new__(_Csr)
+    out.indptr = a.indptr
+    out.shape = a.shape
+    out.indices = np.empty_like(a.indices)
+    out.data = np.empty_like(a.data)
+    out.split = np.empty(n, dtype=a.indptr.dtype)
+    dinv = np.empty(n)
+    if not _split_rows(a.indptr, a.indices, a.data, nb, out.indices, out.data, out.split,
+                       dinv):
+        raise ValueError("AMG level with a zero or missing diagonal: Gauss-Seidel undefined")
+    return out, dinv
 
 
 def _unsigned(a):
@@ -121,17 +266,19 @@ class ParallelVCycle:
 
     def __init__(self, ml, n_blocks: int = N_BLOCKS, dtype=np.float64):
         levels = ml.levels
-        self.A = [_Csr(lv.A, dtype) for lv in levels]
+        nlev = len(levels)
+        self.nb = [max(1, min(n_blocks, lv.A.shape[0] // 64)) for lv in levels]
+        self.A = []
+        self.dinv = []
+        for lvl, lv in enumerate(levels):
+            a = _Csr(lv.A, dtype)
+            if lvl < nlev - 1:
+                a, dinv = _split(a, self.nb[lvl])
+                self.dinv.append(dinv)
+            self.A.append(a)
         self.P = [_Csr(lv.P, dtype) for lv in levels[:-1]]
         self.R = [_Csr(lv.R, dtype) for lv in levels[:-1]]
-        self.dinv = []
-        for lv in levels[:-1]:
-            d = lv.A.diagonal()
-            if np.any(d == 0):
-                raise ValueError("AMG level with a zero diagonal: Gauss-Seidel undefined")
-            self.dinv.append(1.0 / d)
-        self.coarse = np.linalg.pinv(levels[-1].A.toarray())
-        self.nb = [max(1, min(n_blocks, a.shape[0] // 64)) for a in self.A]
+        self.coarse = np.linalg.pinv(levels[-1].A.toarray(), rcond=COARSE_RCOND, hermitian=True)
         self.x = [np.zeros(a.shape[0]) for a in self.A]
         self.b = [np.zeros(a.shape[0]) for a in self.A]
         self.r = [np.zeros(a.shape[0]) for a in self.A]
@@ -139,6 +286,18 @@ class ParallelVCycle:
         n = self.A[0].shape[0]
         self.shape = (n, n)
         self.dtype = np.dtype(np.float64)
+
+    def level0_matrix(self):
+        """The finest level as a SciPy CSR matrix over the cycle's own arrays (rows in
+        the smoother's order, so its indices are not sorted): the solver keeps this one
+        instead of the assembled matrix, so the finest level is held once."""
+        a = self.A[0]
+        M = sp.csr_matrix((a.data, a.indices.view(np.int32) if a.indices.dtype == np.uint32
+                           else a.indices.view(np.int64),
+                           a.indptr.view(np.int32) if a.indptr.dtype == np.uint32
+                           else a.indptr.view(np.int64)), shape=a.shape, copy=False)
+        M.has_sorted_indices = False
+        return M
 
     def _cycle(self, lvl):
         x, b = self.x[lvl], self.b[lvl]
@@ -149,18 +308,22 @@ class ParallelVCycle:
         x[:] = 0.0
         xold = self.xold[lvl]
         xold[:] = 0.0
-        _hybrid_gs(A.indptr, A.indices, A.data, self.dinv[lvl], x, b, xold, self.nb[lvl], True)
+        _hybrid_gs(A.indptr, A.indices, A.data, A.split, self.dinv[lvl], x, b, xold, self.nb[lvl], True)
         _residual(A.indptr, A.indices, A.data, x, b, self.r[lvl])
         csr_matvec(R.indptr, R.indices, R.data, self.r[lvl], self.b[lvl + 1])
         self._cycle(lvl + 1)
         _prolong_add(P.indptr, P.indices, P.data, self.x[lvl + 1], x)
         _copy(x, xold)
-        _hybrid_gs(A.indptr, A.indices, A.data, self.dinv[lvl], x, b, xold, self.nb[lvl], False)
+        _hybrid_gs(A.indptr, A.indices, A.data, A.split, self.dinv[lvl], x, b, xold, self.nb[lvl], False)
 
     def matvec(self, b):
+        return self.matvec_inplace(b).copy()
+
+    def matvec_inplace(self, b):
+        """M b in the cycle's own buffer (overwritten by the next application)."""
         self.b[0][:] = np.ravel(b)
         self._cycle(0)
-        return self.x[0].copy()
+        return self.x[0]
 
     def __matmul__(self, b):
         return self.matvec(b)
@@ -173,6 +336,7 @@ class ParallelMatrix:
 
     def __init__(self, A):
         self._A = _Csr(A)
+        self.indptr, self.indices, self.data = self._A.indptr, self._A.indices, self._A.data
         self.shape = A.shape
         self.dtype = np.dtype(np.float64)
 

@@ -113,6 +113,8 @@ class Ghosts:
     src: np.ndarray        # (ng,) int64 source index in [0, n)
     flags: np.ndarray      # (ng, dim) int8, see module docstring
     box: Box
+    # walks already made this step: order -> (x_src, [visit arguments], end positions)
+    _walks: dict = field(default_factory=dict, repr=False, compare=False)
 
     @property
     def ng(self):
@@ -127,7 +129,19 @@ class Ghosts:
     def walk(self, x_src, visit, order=None):
         """Walk the reflections of each ghost in axis order; ``visit(mask, d, side, xw)``
         is called for the ghosts mirrored across wall ``side`` with their wall points ``xw``
-        and their current (pre-reflection) positions ``xc``."""
+        and their current (pre-reflection) positions ``xc``.
+
+        The masks and wall points of a walk are kept: the step walks the same ghosts
+        seven times (velocity, PPE, potential, field maps), and replaying the recorded
+        visits saves the NumPy mask work of each (``visit`` must not modify its
+        arguments)."""
+        key = None if order is None else tuple(order)
+        hit = self._walks.get(key)
+        if hit is not None and hit[0].shape == x_src.shape and np.array_equal(hit[0], x_src):
+            for args in hit[1]:
+                visit(*args)
+            return hit[2].copy()
+        record = []
         cur = x_src.copy()
         lo = np.asarray(self.box.lo, float)
         hi = np.asarray(self.box.hi, float)
@@ -139,10 +153,13 @@ class Ghosts:
                 if mask.any():
                     xw = cur[mask].copy()
                     xw[:, d] = wall
-                    visit(mask, d, side, xw, cur[mask])
+                    args = (mask, d, side, xw, cur[mask])
+                    record.append(args)
+                    visit(*args)
                     cur[mask, d] = 2.0 * wall - cur[mask, d]
             cur[f == PER_LO, d] += L[d]
             cur[f == PER_HI, d] -= L[d]
+        self._walks[key] = (x_src.copy(), record, cur.copy())
         return cur
 
     def scalar_map(self, x, bcs: dict):

@@ -30,7 +30,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from .amg import ParallelMatrix, ParallelVCycle
+from .amg import ParallelMatrix, ParallelVCycle, pcg
 
 
 class SolverError(RuntimeError):
@@ -136,9 +136,11 @@ class LinearSolver:
         self.excess = int(st.get("excess", 0))
         if "A_data" in st:
             n = int(st["A_n"])
-            self.A_built = sp.csr_matrix((st["A_data"], st["A_indices"], st["A_indptr"]),
-                                         shape=(n, n))
-            self._M = ParallelVCycle(_build_hierarchy(self.A_built, self.amg))
+            A = sp.csr_matrix((st["A_data"], st["A_indices"], st["A_indptr"]), shape=(n, n))
+            A.has_sorted_indices = False
+            A.sort_indices()     # saved in the smoother's row order (amg.ParallelVCycle)
+            self._M = ParallelVCycle(_build_hierarchy(A, self.amg))
+            self.A_built = self._M.level0_matrix()
         self.x_prev = st.get("x_prev")
         self.x_prev2 = st.get("x_prev2")
 
@@ -192,6 +194,7 @@ def solve(A, b, x0=None, rtol=None, method=None, amg=None, nullspace_constant=Fa
         solver.A_built = A
         try:
             solver._M = ParallelVCycle(_build_hierarchy(A, solver.amg))
+            solver.A_built = solver._M.level0_matrix()
         except (ValueError, ZeroDivisionError, FloatingPointError) as e:
             solver.A_built = None
             raise SolverError(f"{solver.name}: AMG set-up failed ({e}; {n} unknowns, "
@@ -214,20 +217,22 @@ def solve(A, b, x0=None, rtol=None, method=None, amg=None, nullspace_constant=Fa
         iters = 0
         res = 0.0
     else:
-        count = [0]
-
-        def cb(_xk):
-            count[0] += 1
-
-        kw = dict(x0=x0, rtol=solver.rtol, atol=atol, maxiter=solver.maxiter, M=solver._M,
-                  callback=cb)
         Aop = ParallelMatrix(A)
         if solver.method == "cg":
-            x, info = spla.cg(Aop, b, **kw)
+            x, iters, rnorm, ok = pcg(Aop, b, x0, solver._M, solver.rtol, atol,
+                                      solver.maxiter)
+            info = 0 if ok else 1
+            res = rnorm / bnorm
         else:
-            x, info = spla.bicgstab(Aop, b, **kw)
-        iters = count[0]
-        res = float(np.linalg.norm(b - A @ x)) / bnorm
+            count = [0]
+
+            def cb(_xk):
+                count[0] += 1
+
+            x, info = spla.bicgstab(Aop, b, x0=x0, rtol=solver.rtol, atol=atol,
+                                    maxiter=solver.maxiter, M=solver._M, callback=cb)
+            iters = count[0]
+            res = float(np.linalg.norm(b - Aop.matvec(x))) / bnorm
         if not np.all(np.isfinite(x)) or (info != 0 and res * bnorm > 10 * max(solver.rtol * bnorm, atol)):
             raise SolverError(
                 f"{solver.name}: {solver.method}+{solver.amg} did not converge "

@@ -17,6 +17,7 @@ from .kernels import KERNEL_CODES, SUPPORT, kernel_w
 from .linalg import LinearSolver
 from .materials import Fluid, property_array
 from .numerics import Numerics
+from .operators import max_norm
 from .state import Particles
 
 
@@ -123,7 +124,7 @@ class Model:
     def stable_dt(self):
         """(dt, name of the active bound) = min over the CFL and every term's bound."""
         num = self.numerics
-        vmax = max(float(np.sqrt((self.particles.v**2).sum(axis=1).max(initial=0.0))),
+        vmax = max(float(max_norm(self.particles.v)),
                    self.bcs.wall_speed())
         bounds = [(num.cfl * self.h / vmax if vmax > 0 else np.inf, "cfl")]
         for t in self.terms:

@@ -536,3 +536,34 @@ def max_norm(v):
             if best != best:
                 return best
     return np.sqrt(best)
+
+
+@njit(parallel=True, cache=True)
+def row_norm(v):
+    """|v_i| of each row of an (n, dim) array (NumPy's ``sum(axis=1)`` over the short
+    axis took about 0.6 ms at 58k rows, five times per step)."""
+    n, dim = v.shape
+    out = np.empty(n)
+    for i in prange(n):
+        s = 0.0
+        for a in range(dim):
+            s += v[i, a] * v[i, a]
+        out[i] = np.sqrt(s)
+    return out
+
+
+@njit(parallel=True, cache=True)
+def max_abs(a):
+    """max |a_k| of a 1D array (0 for an empty one) without the temporary of
+    ``np.abs(a).max()``."""
+    nb = 16
+    m = a.shape[0]
+    part = np.zeros(nb)
+    for b in prange(nb):
+        best = 0.0
+        for k in range(b * m // nb, (b + 1) * m // nb):
+            v = abs(a[k])
+            if v > best:
+                best = v
+        part[b] = best
+    return part.max()

@@ -93,3 +93,80 @@ def test_amg_setup_failure_is_a_solver_error():
     A = A.tocsr()
     with pytest.raises(SolverError, match="AMG set-up failed"):
         LinearSolver("bad", method="cg").solve(A, np.ones(A.shape[0]))
+
+
+def test_pcg_matches_scipy_cg_and_is_thread_independent():
+    """The Numba PCG takes SciPy's iterations (same stopping rule) to the same solution,
+    bitwise the same on 1 and 2 threads."""
+    import numba
+    import scipy.sparse.linalg as spla
+
+    from sphehd.amg import ParallelMatrix, ParallelVCycle, pcg
+    from sphehd.linalg import _build_hierarchy
+    A = poisson2d(50)
+    M = ParallelVCycle(_build_hierarchy(A, "rs"))
+    b = A @ np.random.default_rng(2).random(A.shape[0])
+    its = [0]
+    xs, info = spla.cg(A, b, rtol=1e-9, M=M, callback=lambda _x: its.__setitem__(0, its[0] + 1))
+    old = numba.get_num_threads()
+    try:
+        out = []
+        for t in (1, min(2, numba.config.NUMBA_NUM_THREADS)):
+            numba.set_num_threads(t)
+            out.append(pcg(ParallelMatrix(A), b, None, M, 1e-9, 0.0, 500))
+    finally:
+        numba.set_num_threads(old)
+    (x1, n1, r1, ok1), (x2, n2, r2, ok2) = out
+    assert ok1 and info == 0 and n1 == its[0]
+    assert np.array_equal(x1, x2) and n1 == n2
+    assert np.linalg.norm(x1 - xs) <= 1e-8 * np.linalg.norm(xs)
+    assert r1 <= 1e-9 * np.linalg.norm(b)
+    # the reported residual is the recursive one: within round-off of the true one
+    assert abs(r1 - np.linalg.norm(b - A @ x1)) <= 1e-12 * np.linalg.norm(b)
+
+
+def test_split_rows_keep_the_matrix_and_put_block_entries_first():
+    from sphehd.amg import _Csr, _split
+    A = sp.random(300, 300, density=0.05, random_state=3, format="csr")
+    A = (A + A.T + sp.eye(300) * 50).tocsr()
+    nb = 7
+    S, dinv = _split(_Csr(A), nb)
+    np.testing.assert_array_equal(dinv, 1.0 / A.diagonal())
+    B = sp.csr_matrix((S.data, S.indices.astype(np.int64), S.indptr.astype(np.int64)),
+                      shape=A.shape)
+    assert abs(B - A).max() == 0.0
+    n = A.shape[0]
+    for blk in range(nb):
+        lo, hi = blk * n // nb, (blk + 1) * n // nb
+        for i in range(lo, hi):
+            a, s, e = int(S.indptr[i]), int(S.split[i]), int(S.indptr[i + 1])
+            inner, outer = S.indices[a:s], S.indices[s:e - 1]
+            assert np.all((inner >= lo) & (inner < hi) & (inner != i))
+            assert np.all((outer < lo) | (outer >= hi))
+            assert S.indices[e - 1] == i
+
+
+def test_missing_diagonal_is_refused_by_the_smoother():
+    from sphehd.amg import _Csr, _split
+    A = poisson2d(6).tolil()
+    A[3, 3] = 0.0
+    A = A.tocsr()
+    A.eliminate_zeros()
+    with pytest.raises(ValueError, match="diagonal"):
+        _split(_Csr(A), 2)
+
+
+def test_singular_neumann_system_converges_with_cg():
+    """An all-Neumann (singular) Laplacian: the coarse pseudo-inverse cuts the constant
+    mode (rcond), so CG converges on the consistent right-hand side."""
+    n = 40
+    e = np.ones(n)
+    T = sp.diags([-e, 2 * e, -e], [-1, 0, 1], shape=(n, n)).tolil()
+    T[0, 0] = T[-1, -1] = 1.0
+    T = T.tocsr()
+    A = (sp.kron(sp.eye(n), T) + sp.kron(T, sp.eye(n))).tocsr()
+    b = np.random.default_rng(4).random(A.shape[0])
+    x, info = solve(A, b, rtol=1e-10, method="cg", amg="rs", nullspace_constant=True)
+    r = (b - b.mean()) - A @ x
+    assert np.linalg.norm(r) <= 1e-9 * np.linalg.norm(b - b.mean())
+    assert info.iterations < 30

@@ -77,3 +77,24 @@ def test_coincident_points_and_rows_subset():
         assert got == want, i
     assert np.any(nl.r == 0.0)
     np.testing.assert_allclose(nl.w, [kernel_w(WENDLAND_C2, r, h, 2) for r in nl.r])
+
+
+def test_ghost_walk_replay_gives_the_maps_of_a_fresh_walk():
+    """Ghosts.walk records its masks; a second map of the same step replays them and
+    must equal the map computed on fresh ghosts (corners: two reflections)."""
+    from sphehd.boundaries import Box, ScalarBC, VelocityBC, make_ghosts
+    rng = np.random.default_rng(5)
+    x = rng.random((400, 2))
+    box = Box(lo=(0.0, 0.0), hi=(1.0, 1.0))
+    vbcs = {"y+": VelocityBC(wall_velocity=(1.0, 0.0))}
+    sbcs = {"x-": ScalarBC(kind="dirichlet", value=1.0)}
+    g1 = make_ghosts(x, box, 0.1)
+    first = [g1.vector_map(x, vbcs), g1.scalar_map(x, sbcs), g1.gradient_map(x, sbcs)]
+    again = [g1.vector_map(x, vbcs), g1.scalar_map(x, sbcs), g1.gradient_map(x, sbcs)]
+    g2 = make_ghosts(x, box, 0.1)
+    fresh = [g2.gradient_map(x, sbcs), g2.scalar_map(x, sbcs), g2.vector_map(x, vbcs)][::-1]
+    assert g1._walks and g1.ng > 0
+    for a, b, c in zip(first, again, fresh):
+        for u, v, w in zip(a, b, c):
+            np.testing.assert_array_equal(u, v)
+            np.testing.assert_array_equal(u, w)

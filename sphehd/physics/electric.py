@@ -246,7 +246,7 @@ class ElectricField:
                 sign_all, off_all, n, cache=nl.patterns)
             A = csr_from_arrays(data, indices, indptr, n)
             b = -extra
-        scale = float(np.max(np.abs(poff), initial=0.0)) * float(np.abs(data).max(initial=0.0))
+        scale = float(np.max(np.abs(poff), initial=0.0)) * float(ops.max_abs(data))
         self.solver.rtol = model.numerics.potential_rtol
         self.solver.amg = self.amg or model.numerics.amg
         phi, info = self.solver.solve(A, b, b_scale=scale * np.sqrt(n))

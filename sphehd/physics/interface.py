@@ -125,7 +125,7 @@ class InterfaceGeometry:
         C_all = C[ctx.src_all]
         gradC = ops.gradient(nl.ptr, nl.col, nl.dx, nl.r, nl.dwdr, C_all, ctx.vol_all, n,
                              ctx.Linv, True)
-        mag = np.sqrt((gradC**2).sum(axis=1))
+        mag = ops.row_norm(gradC)
         reliable = mag > 0.01 / model.h
         nhat = np.zeros_like(gradC)
         nhat[reliable] = gradC[reliable] / mag[reliable, None]

@@ -55,7 +55,8 @@ class Viscosity:
                                 ctx.mu_all, nl.n, model.dim, True)
             acc = lap / ctx.rho_all[: nl.n, None]
         form = model.numerics.viscous_form
-        if form in ("full", "full_weighted") and len(model.fluids) > 1:
+        # with one viscosity in every phase grad(mu) = 0: the term is skipped
+        if form in ("full", "full_weighted") and len({f.mu for f in model.fluids}) > 1:
             if form == "full":
                 gmu = ops.gradient(nl.ptr, nl.col, nl.dx, nl.r, nl.dwdr, ctx.mu_all,
                                    ctx.vol_all, nl.n, ctx.Linv, True) / ctx.rho_all[:nl.n, None]
@@ -67,8 +68,7 @@ class Viscosity:
                 gmu = ops.weighted_gradient(nl.ptr, nl.col, nl.dx, nl.r, nl.dwdr,
                                             ctx.mu_all, ctx.vol_all, 1.0 / ctx.rho_all, nl.n,
                                             ctx.Linv, True)
-            active = np.nonzero(np.abs(gmu).sum(axis=1) > 0)[0]
-            if active.size:
+            if ops.max_norm(gmu) > 0:
                 extra = np.zeros_like(acc)
                 for b in range(model.dim):
                     gvb = ops.gradient(nl.ptr, nl.col, nl.dx, nl.r, nl.dwdr,
