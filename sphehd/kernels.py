@@ -77,6 +77,62 @@ def kernel_dwdr(kind, r, h, dim):
     return c * (-0.75) * t * t
 
 
+@njit(cache=True, inline="always")
+def kernel_F(kind, r, h, dim):
+    """F(r) = (dW/dr) / r (<= 0), the pair factor of every gradient and Laplacian sum
+    (grad_i W_ij = F_ij x_ij). For Wendland C2 and the inner cubic branch it is written
+    without the division, so it is finite at r = 0 (coincident points)."""
+    q = r / h
+    if q >= 2.0:
+        return 0.0
+    c = _norm(kind, dim) / h ** (dim + 2)
+    if kind == WENDLAND_C2:
+        t = 1.0 - 0.5 * q
+        return c * (-5.0) * t * t * t
+    if q < 1.0:
+        return c * (-3.0 + 2.25 * q)
+    t = 2.0 - q
+    return c * (-0.75) * t * t / q
+
+
+@njit(cache=True, inline="always")
+def kernel_consts(kind, h, dim):
+    """(1/h, C/h^dim, C/h^(dim+2)) for :func:`w_of_q` and :func:`F_of_q`: pair loops
+    compute them once, not per pair (``h**dim`` with a run-time ``dim`` is a pow call;
+    W over 1.5M pairs took 4.3 ms with it and 1.8 ms without)."""
+    c = _norm(kind, dim)
+    return 1.0 / h, c / h**dim, c / h ** (dim + 2)
+
+
+@njit(cache=True, inline="always")
+def w_of_q(kind, q, cw):
+    """W at q = r/h with ``cw = C/h^dim`` (:func:`kernel_w`)."""
+    if q >= 2.0:
+        return 0.0
+    if kind == WENDLAND_C2:
+        t = 1.0 - 0.5 * q
+        t2 = t * t
+        return cw * t2 * t2 * (1.0 + 2.0 * q)
+    if q < 1.0:
+        return cw * (1.0 - 1.5 * q * q + 0.75 * q * q * q)
+    t = 2.0 - q
+    return cw * 0.25 * t * t * t
+
+
+@njit(cache=True, inline="always")
+def F_of_q(kind, q, cf):
+    """(dW/dr)/r at q = r/h with ``cf = C/h^(dim+2)`` (:func:`kernel_F`)."""
+    if q >= 2.0:
+        return 0.0
+    if kind == WENDLAND_C2:
+        t = 1.0 - 0.5 * q
+        return cf * (-5.0) * t * t * t
+    if q < 1.0:
+        return cf * (-3.0 + 2.25 * q)
+    t = 2.0 - q
+    return cf * (-0.75) * t * t / q
+
+
 @njit(cache=True)
 def _w_array(kind, r, h, dim):
     out = np.empty(r.size)

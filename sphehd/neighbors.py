@@ -3,8 +3,10 @@
 Rows are the ``n`` fluid particles; columns index the extended set (fluid particles
 followed by their ghosts and periodic images, SPEC 3), so periodicity needs no minimum
 image convention: periodic partners are present as translated copies. For each pair the
-list caches the separation ``dx = x_i - x_j``, the distance ``r``, ``W(r)`` and ``dW/dr``;
-every loop of a step reuses it.
+list stores the column and ``F_ij = (dW/dr)/r`` (so grad_i W_ij = F_ij x_ij); the pair
+vectors x_ij = x_i - x_j and distances come from the positions ``x_all`` it keeps (the
+pair loops are faster that way and a pair costs 12 bytes instead of 36). ``dx``, ``r``,
+``dwdr`` and ``w`` are computed on first use (tests, diagnostics).
 
 Algorithm: points are binned into cells of side ``rc`` (the kernel support), sorted by
 cell with a stable counting sort, and each row scans the 3^dim surrounding cells twice
@@ -21,7 +23,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import njit, prange
 
-from .kernels import kernel_dwdr, kernel_w
+from .kernels import F_of_q, kernel_consts, w_of_q
 
 
 @dataclass
@@ -30,9 +32,10 @@ class NeighborList:
     ptr: np.ndarray   # (n + 1,) int64
     col: np.ndarray   # (nnz,) uint32 into the extended set (unsigned: Numba gathers
                       # x[col[k]] without a negative-index test)
-    dx: np.ndarray    # (nnz, dim) x_i - x_j
-    r: np.ndarray     # (nnz,)
-    dwdr: np.ndarray  # (nnz,) dW/dr(r_ij) <= 0
+    Fij: np.ndarray   # (nnz,) (dW/dr)(r_ij) / r_ij <= 0
+    x_all: np.ndarray  # (n_all, dim) positions of the extended set (not copied)
+    sumw: np.ndarray   # (n,) w0 + sum_j W_ij (w0 = the ``w0`` passed to the build)
+    xu: np.ndarray     # (n, dim) sum_j x_ij / r_ij^3 (Xu shifting) or None
     n: int
     n_all: int
     h: float = 0.0
@@ -41,20 +44,39 @@ class NeighborList:
     _w: np.ndarray = None
     _w_buffer: dict = None
 
+    def rows(self):
+        """(nnz,) row index of each entry."""
+        return np.repeat(np.arange(self.n), np.diff(self.ptr))
+
+    @property
+    def dx(self):
+        """(nnz, dim) x_i - x_j (computed, not stored)."""
+        return self.x_all[self.rows()] - self.x_all[self.col]
+
+    @property
+    def r(self):
+        """(nnz,) |x_i - x_j| (computed, not stored)."""
+        return np.sqrt((self.dx**2).sum(axis=1))
+
+    @property
+    def dwdr(self):
+        """(nnz,) dW/dr(r_ij) = F_ij r_ij (computed, not stored)."""
+        return self.Fij * self.r
+
     @property
     def w(self):
         """(nnz,) W(r_ij), evaluated on first use (only the density sum and the colour
         function need it; not storing it saves 8 bytes per pair, 10 % of a step's memory)."""
         if self._w is None:
             buf = self._w_buffer
-            nnz = self.r.shape[0]
+            nnz = self.col.shape[0]
             if buf is not None:
                 if buf.get("w") is None or buf["w"].shape[0] < nnz:
                     buf["w"] = np.empty(int(nnz * 1.2) + 16)
                 out = buf["w"][:nnz]
             else:
                 out = np.empty(nnz)
-            _kernel_of_r(self.r, self.h, self.kind, self.dx.shape[1], out)
+            _kernel_of_pairs(self.ptr, self.col, self.x_all, self.n, self.h, self.kind, out)
             self._w = out
         return self._w
 
@@ -132,11 +154,14 @@ def _count(x_all, n, coords, order, start, ncell, offsets, rc2):
 
 
 @njit(parallel=True, cache=True)
-def _fill(x_all, n, coords, order, start, ncell, offsets, rc2, ptr, h, kind,
-          col, dxo, ro, dwo):
+def _fill(x_all, n, coords, order, start, ncell, offsets, rc2, ptr, h, kind, col, fo,
+          w0, sumw, want_xu, xu):
     dim = x_all.shape[1]
+    inv_h, cw, cf = kernel_consts(kind, h, dim)
     for i in prange(n):
         c = ptr[i]
+        s = w0
+        g = np.zeros(dim)
         for o in range(offsets.shape[0]):
             lin = 0
             stride = 1
@@ -161,17 +186,35 @@ def _fill(x_all, n, coords, order, start, ncell, offsets, rc2, ptr, h, kind,
                 if r2 < rc2:
                     r = np.sqrt(r2)
                     col[c] = j
-                    for d in range(dim):
-                        dxo[c, d] = x_all[i, d] - x_all[j, d]
-                    ro[c] = r
-                    dwo[c] = kernel_dwdr(kind, r, h, dim)
+                    fo[c] = F_of_q(kind, r * inv_h, cf)
+                    s += w_of_q(kind, r * inv_h, cw)
+                    if want_xu:
+                        for d in range(dim):
+                            g[d] += (x_all[i, d] - x_all[j, d]) / (r2 * r)
                     c += 1
+        sumw[i] = s
+        if want_xu:
+            for d in range(dim):
+                xu[i, d] = g[d]
 
 
 @njit(parallel=True, cache=True)
-def _kernel_of_r(r, h, kind, dim, out):
-    for k in prange(r.shape[0]):
-        out[k] = kernel_w(kind, r[k], h, dim)
+def _kernel_of_pairs(ptr, col, x_all, n, h, kind, out):
+    dim = x_all.shape[1]
+    inv_h, cw, _ = kernel_consts(kind, h, dim)
+    for i in prange(n):
+        for k in range(ptr[i], ptr[i + 1]):
+            j = col[k]
+            if dim == 2:
+                t0 = x_all[i, 0] - x_all[j, 0]
+                t1 = x_all[i, 1] - x_all[j, 1]
+                r2 = t0 * t0 + t1 * t1
+            else:
+                r2 = 0.0
+                for d in range(dim):
+                    t = x_all[i, d] - x_all[j, d]
+                    r2 += t * t
+            out[k] = w_of_q(kind, np.sqrt(r2) * inv_h, cw)
 
 
 @njit(cache=True)
@@ -191,6 +234,16 @@ def _bbox(x):
             if v > hi[d]:
                 hi[d] = v
     return lo, hi
+
+
+@njit(cache=True)
+def _inverse(order):
+    """Position of each point in the cell-sorted order (the fill skips a row's own point
+    by position, without gathering ``order``)."""
+    inv = np.empty(order.shape[0], dtype=np.int64)
+    for k in range(order.shape[0]):
+        inv[order[k]] = k
+    return inv
 
 
 @njit(cache=True)
@@ -233,14 +286,17 @@ def _count_2d(x_all, xs, n, coords, order, start, ncx, ncy, rc2):
 
 
 @njit(parallel=True, cache=True)
-def _fill_2d(x_all, xs, n, coords, order, start, ncx, ncy, rc2, ptr, h, kind,
-             col, dxo, ro, dwo):
+def _fill_2d(x_all, xs, n, coords, inv, start, order, ncx, ncy, rc2, ptr, h, kind, col, fo,
+             w0, sumw, want_xu, xu):
     """2D fill pass: the candidates in range are first collected without branching
-    into a scratch list of the chunk, then written."""
+    into a scratch list of the chunk, then written. While r_ij is at hand it also sums
+    ``sumw[i] = w0 + sum_j W_ij`` and, with ``want_xu``, ``xu[i] = sum_j x_ij / r_ij^3``
+    (the density and the shifting sums: separate passes cost 3 ms each at 58k)."""
     maxocc = 0
     for c in range(start.shape[0] - 1):
         maxocc = max(maxocc, start[c + 1] - start[c])
     nchunk = max(1, min(n, 512))
+    inv_h, cw, cf = kernel_consts(kind, h, 2)
     for ch in prange(nchunk):
         cand = np.empty(9 * maxocc + 1, dtype=np.int64)
         for i in range(ch * n // nchunk, (ch + 1) * n // nchunk):
@@ -253,19 +309,30 @@ def _fill_2d(x_all, xs, n, coords, order, start, ncx, ncy, rc2, ptr, h, kind,
                     ex = xi - xs[k, 0]
                     ey = yi - xs[k, 1]
                     cand[m] = k
-                    m += (ex * ex + ey * ey < rc2) & (order[k] != i)
+                    m += (ex * ex + ey * ey < rc2) & (k != inv[i])
             c = ptr[i]
+            s = w0
+            s0 = 0.0
+            s1 = 0.0
             for t in range(m):
                 k = cand[t]
                 ex = xi - xs[k, 0]
                 ey = yi - xs[k, 1]
-                r = np.sqrt(ex * ex + ey * ey)
+                r2 = ex * ex + ey * ey
+                r = np.sqrt(r2)
+                q = r * inv_h
                 col[c] = order[k]
-                dxo[c, 0] = ex
-                dxo[c, 1] = ey
-                ro[c] = r
-                dwo[c] = kernel_dwdr(kind, r, h, 2)
+                fo[c] = F_of_q(kind, q, cf)
+                s += w_of_q(kind, q, cw)
+                if want_xu:
+                    ir3 = 1.0 / (r2 * r)
+                    s0 += ex * ir3
+                    s1 += ey * ir3
                 c += 1
+            sumw[i] = s
+            if want_xu:
+                xu[i, 0] = s0
+                xu[i, 1] = s1
 
 
 _OFFSETS = {dim: np.array(list(itertools.product((-1, 0, 1), repeat=dim)), dtype=np.int64)
@@ -276,19 +343,17 @@ def _buffers(workspace, nnz, dim):
     """Output arrays of length nnz, reused across steps from ``workspace`` (a dict) when
     it is given: fresh allocations of tens of MB cost more in page faults than the fill."""
     if workspace is None:
-        return (np.empty(nnz, dtype=np.uint32), np.empty((nnz, dim)), np.empty(nnz),
-                np.empty(nnz))
+        return np.empty(nnz, dtype=np.uint32), np.empty(nnz)
     cap = workspace.get("cap", 0)
-    if cap < nnz or workspace.get("dim") != dim:
+    if cap < nnz:
         cap = int(nnz * 1.2) + 16
-        workspace.update(cap=cap, dim=dim, col=np.empty(cap, dtype=np.uint32),
-                         dx=np.empty((cap, dim)), r=np.empty(cap), dwdr=np.empty(cap))
-    return (workspace["col"][:nnz], workspace["dx"][:nnz], workspace["r"][:nnz],
-            workspace["dwdr"][:nnz])
+        workspace.update(cap=cap, col=np.empty(cap, dtype=np.uint32), F=np.empty(cap))
+    return workspace["col"][:nnz], workspace["F"][:nnz]
 
 
 def build_neighbors(x_all: np.ndarray, n: int, h: float, kind: int, rc: float | None = None,
-                    workspace: dict | None = None) -> NeighborList:
+                    workspace: dict | None = None, w0: float = 0.0,
+                    shift_sums: bool = False) -> NeighborList:
     """Neighbours (r < rc, default 2h) of the first ``n`` points among all of ``x_all``.
 
     With a ``workspace`` dict the output arrays are views of buffers kept there and are
@@ -317,12 +382,15 @@ def build_neighbors(x_all: np.ndarray, n: int, h: float, kind: int, rc: float | 
     ptr = np.zeros(n + 1, dtype=np.int64)
     np.cumsum(counts, out=ptr[1:])
     nnz = int(ptr[-1])
-    col, dxo, ro, dwo = _buffers(workspace, nnz, dim)
+    col, fo = _buffers(workspace, nnz, dim)
+    sumw = np.empty(n)
+    xu = np.empty((n if shift_sums else 0, dim))
     if dim == 2:
-        _fill_2d(x_all, xs, n, coords, order, start, ncell[0], ncell[1], rc2, ptr, h, kind,
-                 col, dxo, ro, dwo)
+        _fill_2d(x_all, xs, n, coords, _inverse(order), start, order, ncell[0], ncell[1], rc2,
+                 ptr, h, kind, col, fo, w0, sumw, shift_sums, xu)
     else:
-        _fill(x_all, n, coords, order, start, ncell, offsets, rc2, ptr, h, kind,
-              col, dxo, ro, dwo)
-    return NeighborList(ptr=ptr, col=col, dx=dxo, r=ro, dwdr=dwo, n=n, n_all=n_all, h=h,
+        _fill(x_all, n, coords, order, start, ncell, offsets, rc2, ptr, h, kind, col, fo,
+              w0, sumw, shift_sums, xu)
+    return NeighborList(ptr=ptr, col=col, Fij=fo, x_all=x_all, sumw=sumw,
+                        xu=xu if shift_sums else None, n=n, n_all=n_all, h=h,
                         kind=kind, _w_buffer=workspace)

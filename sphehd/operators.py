@@ -24,19 +24,41 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from .kernels import kernel_w
+from .kernels import kernel_consts, w_of_q
 
 
 @njit(parallel=True, cache=True)
-def sum_kernel_r(ptr, r, n, w0, h, kind, dim):
-    """sum_j W(r_ij) including the self term ``w0 = W(0)``, from the distances."""
+def sum_kernel_r(ptr, col, x_all, n, w0, h, kind, dim):
+    """sum_j W(r_ij) including the self term ``w0 = W(0)``."""
     out = np.empty(n)
+    inv_h, cw, _ = kernel_consts(kind, h, dim)
     for i in prange(n):
         s = w0
         for k in range(ptr[i], ptr[i + 1]):
-            s += kernel_w(kind, r[k], h, dim)
+            s += w_of_q(kind, pair_r(x_all, i, col[k]) * inv_h, cw)
         out[i] = s
     return out
+
+
+@njit(cache=True, inline="always")
+def pair_r2(x_all, i, j):
+    """|x_i - x_j|^2. The neighbour list stores no pair vectors (16 + 8 bytes per pair
+    for x_ij and r_ij): the pair loops take them from the positions, which was also
+    faster (a 2D gradient at 58k: 1.80 ms with stored x_ij, r_ij; 1.18 ms without)."""
+    if x_all.shape[1] == 2:
+        t0 = x_all[i, 0] - x_all[j, 0]
+        t1 = x_all[i, 1] - x_all[j, 1]
+        return t0 * t0 + t1 * t1
+    s = 0.0
+    for a in range(x_all.shape[1]):
+        t = x_all[i, a] - x_all[j, a]
+        s += t * t
+    return s
+
+
+@njit(cache=True, inline="always")
+def pair_r(x_all, i, j):
+    return np.sqrt(pair_r2(x_all, i, j))
 
 
 @njit(cache=True, inline="always")
@@ -106,15 +128,15 @@ def store_corrected_2d(Linv, i, g0, g1, use_corr, out):
         out[i, 1] = g1
 
 
-def correction_matrices(ptr, col, dx, r, dwdr, vol_all, n):
+def correction_matrices(ptr, col, x_all, Fij, vol_all, n):
     """Bonet-Lok matrices B_i^-1, shape (n, dim, dim)."""
-    if dx.shape[1] == 2:
-        return _correction_matrices_2d(ptr, col, dx, r, dwdr, vol_all, n)
-    return _correction_matrices_nd(ptr, col, dx, r, dwdr, vol_all, n)
+    if x_all.shape[1] == 2:
+        return _correction_matrices_2d(ptr, col, x_all, Fij, vol_all, n)
+    return _correction_matrices_nd(ptr, col, x_all, Fij, vol_all, n)
 
 
 @njit(parallel=True, cache=True)
-def _correction_matrices_2d(ptr, col, dx, r, dwdr, vol_all, n):
+def _correction_matrices_2d(ptr, col, x_all, Fij, vol_all, n):
     """2D path of :func:`correction_matrices`: scalar accumulators, same sums and order."""
     out = np.empty((n, 2, 2))
     for i in prange(n):
@@ -124,9 +146,9 @@ def _correction_matrices_2d(ptr, col, dx, r, dwdr, vol_all, n):
         b11 = 0.0
         for k in range(ptr[i], ptr[i + 1]):
             j = col[k]
-            f = vol_all[j] * dwdr[k] / r[k]
-            d0 = dx[k, 0]
-            d1 = dx[k, 1]
+            f = vol_all[j] * Fij[k]
+            d0 = (x_all[i, 0] - x_all[col[k], 0])
+            d1 = (x_all[i, 1] - x_all[col[k], 1])
             b00 -= f * d0 * d0
             b01 -= f * d0 * d1
             b10 -= f * d1 * d0
@@ -147,31 +169,31 @@ def _correction_matrices_2d(ptr, col, dx, r, dwdr, vol_all, n):
 
 
 @njit(parallel=True, cache=True)
-def _correction_matrices_nd(ptr, col, dx, r, dwdr, vol_all, n):
-    dim = dx.shape[1]
+def _correction_matrices_nd(ptr, col, x_all, Fij, vol_all, n):
+    dim = x_all.shape[1]
     out = np.empty((n, dim, dim))
     for i in prange(n):
         B = np.zeros((dim, dim))
         for k in range(ptr[i], ptr[i + 1]):
             j = col[k]
-            f = vol_all[j] * dwdr[k] / r[k]
+            f = vol_all[j] * Fij[k]
             for a in range(dim):
                 for b in range(dim):
                     # grad_i W_ij (a) times (x_j - x_i)(b) = f dx_a * (-dx_b)
-                    B[a, b] -= f * dx[k, a] * dx[k, b]
+                    B[a, b] -= f * (x_all[i, a] - x_all[col[k], a]) * (x_all[i, b] - x_all[col[k], b])
         _inv_small(B, out[i])
     return out
 
 
-def gradient(ptr, col, dx, r, dwdr, f_all, vol_all, n, Linv, use_corr):
+def gradient(ptr, col, x_all, Fij, f_all, vol_all, n, Linv, use_corr):
     """Difference gradient of the scalar ``f_all``; shape (n, dim)."""
-    if dx.shape[1] == 2:
-        return _gradient_2d(ptr, col, dx, r, dwdr, f_all, vol_all, n, Linv, use_corr)
-    return _gradient_nd(ptr, col, dx, r, dwdr, f_all, vol_all, n, Linv, use_corr)
+    if x_all.shape[1] == 2:
+        return _gradient_2d(ptr, col, x_all, Fij, f_all, vol_all, n, Linv, use_corr)
+    return _gradient_nd(ptr, col, x_all, Fij, f_all, vol_all, n, Linv, use_corr)
 
 
 @njit(parallel=True, cache=True)
-def _gradient_2d(ptr, col, dx, r, dwdr, f_all, vol_all, n, Linv, use_corr):
+def _gradient_2d(ptr, col, x_all, Fij, f_all, vol_all, n, Linv, use_corr):
     """2D path of :func:`gradient`: scalar accumulators, the same sums in the same order."""
     out = np.zeros((n, 2))
     for i in prange(n):
@@ -180,37 +202,37 @@ def _gradient_2d(ptr, col, dx, r, dwdr, f_all, vol_all, n, Linv, use_corr):
         fi = f_all[i]
         for k in range(ptr[i], ptr[i + 1]):
             j = col[k]
-            f = vol_all[j] * (f_all[j] - fi) * dwdr[k] / r[k]
-            g0 += f * dx[k, 0]
-            g1 += f * dx[k, 1]
+            f = vol_all[j] * (f_all[j] - fi) * Fij[k]
+            g0 += f * (x_all[i, 0] - x_all[col[k], 0])
+            g1 += f * (x_all[i, 1] - x_all[col[k], 1])
         store_corrected_2d(Linv, i, g0, g1, use_corr, out)
     return out
 
 
 @njit(parallel=True, cache=True)
-def _gradient_nd(ptr, col, dx, r, dwdr, f_all, vol_all, n, Linv, use_corr):
-    dim = dx.shape[1]
+def _gradient_nd(ptr, col, x_all, Fij, f_all, vol_all, n, Linv, use_corr):
+    dim = x_all.shape[1]
     out = np.zeros((n, dim))
     for i in prange(n):
         g = np.zeros(dim)
         for k in range(ptr[i], ptr[i + 1]):
             j = col[k]
-            f = vol_all[j] * (f_all[j] - f_all[i]) * dwdr[k] / r[k]
+            f = vol_all[j] * (f_all[j] - f_all[i]) * Fij[k]
             for a in range(dim):
-                g[a] += f * dx[k, a]
+                g[a] += f * (x_all[i, a] - x_all[col[k], a])
         store_corrected(Linv, i, g, use_corr, out)
     return out
 
 
-def divergence(ptr, col, dx, r, dwdr, v_all, vol_all, n, Linv, use_corr):
+def divergence(ptr, col, x_all, Fij, v_all, vol_all, n, Linv, use_corr):
     """Difference divergence of the vector field ``v_all`` (n_all, dim); shape (n,)."""
-    if dx.shape[1] == 2:
-        return _divergence_2d(ptr, col, dx, r, dwdr, v_all, vol_all, n, Linv, use_corr)
-    return _divergence_nd(ptr, col, dx, r, dwdr, v_all, vol_all, n, Linv, use_corr)
+    if x_all.shape[1] == 2:
+        return _divergence_2d(ptr, col, x_all, Fij, v_all, vol_all, n, Linv, use_corr)
+    return _divergence_nd(ptr, col, x_all, Fij, v_all, vol_all, n, Linv, use_corr)
 
 
 @njit(parallel=True, cache=True)
-def _divergence_2d(ptr, col, dx, r, dwdr, v_all, vol_all, n, Linv, use_corr):
+def _divergence_2d(ptr, col, x_all, Fij, v_all, vol_all, n, Linv, use_corr):
     """2D path of :func:`divergence`: scalar accumulators, the same sums in the same order."""
     out = np.zeros(n)
     for i in prange(n):
@@ -222,13 +244,13 @@ def _divergence_2d(ptr, col, dx, r, dwdr, v_all, vol_all, n, Linv, use_corr):
         vi1 = v_all[i, 1]
         for k in range(ptr[i], ptr[i + 1]):
             j = col[k]
-            f = vol_all[j] * dwdr[k] / r[k]
+            f = vol_all[j] * Fij[k]
             d0 = v_all[j, 0] - vi0
             d1 = v_all[j, 1] - vi1
-            g00 += f * dx[k, 0] * d0
-            g01 += f * dx[k, 0] * d1
-            g10 += f * dx[k, 1] * d0
-            g11 += f * dx[k, 1] * d1
+            g00 += f * (x_all[i, 0] - x_all[col[k], 0]) * d0
+            g01 += f * (x_all[i, 0] - x_all[col[k], 0]) * d1
+            g10 += f * (x_all[i, 1] - x_all[col[k], 1]) * d0
+            g11 += f * (x_all[i, 1] - x_all[col[k], 1]) * d1
         if use_corr:
             # sum_a sum_b Linv[a, b] G[b, a], a then b
             out[i] = Linv[i, 0, 0] * g00 + Linv[i, 0, 1] * g10 + Linv[i, 1, 0] * g01 \
@@ -239,17 +261,17 @@ def _divergence_2d(ptr, col, dx, r, dwdr, v_all, vol_all, n, Linv, use_corr):
 
 
 @njit(parallel=True, cache=True)
-def _divergence_nd(ptr, col, dx, r, dwdr, v_all, vol_all, n, Linv, use_corr):
-    dim = dx.shape[1]
+def _divergence_nd(ptr, col, x_all, Fij, v_all, vol_all, n, Linv, use_corr):
+    dim = x_all.shape[1]
     out = np.zeros(n)
     for i in prange(n):
         G = np.zeros((dim, dim))  # G[a, b] = sum V_j (v_j,b - v_i,b) dW_a
         for k in range(ptr[i], ptr[i + 1]):
             j = col[k]
-            f = vol_all[j] * dwdr[k] / r[k]
+            f = vol_all[j] * Fij[k]
             for a in range(dim):
                 for b in range(dim):
-                    G[a, b] += f * dx[k, a] * (v_all[j, b] - v_all[i, b])
+                    G[a, b] += f * (x_all[i, a] - x_all[col[k], a]) * (v_all[j, b] - v_all[i, b])
         s = 0.0
         if use_corr:
             for a in range(dim):
@@ -263,7 +285,7 @@ def _divergence_nd(ptr, col, dx, r, dwdr, v_all, vol_all, n, Linv, use_corr):
 
 
 @njit(parallel=True, cache=True)
-def laplacian(ptr, col, r, dwdr, f_all, vol_all, a_all, n, dim, normalize):
+def laplacian(ptr, col, x_all, Fij, f_all, vol_all, a_all, n, dim, normalize):
     """L_i(f) for every column of ``f_all`` (n_all, ncomp) with harmonic means of ``a``.
 
     With ``normalize`` each row is divided by its second-moment sum
@@ -281,9 +303,9 @@ def laplacian(ptr, col, r, dwdr, f_all, vol_all, a_all, n, dim, normalize):
             j = col[k]
             aij = 2.0 * a_all[i] * a_all[j] / (a_all[i] + a_all[j])
             vv = vi2 + vol_all[j] * vol_all[j]
-            fij = dwdr[k] / r[k]
+            fij = Fij[k]
             wgt = vv * aij * fij
-            mom -= 0.5 * vv * fij * r[k] * r[k]
+            mom -= 0.5 * vv * fij * pair_r2(x_all, i, j)
             for c in range(ncomp):
                 out[i, c] += wgt * (f_all[i, c] - f_all[j, c])
         scale = vol_all[i]
@@ -295,7 +317,7 @@ def laplacian(ptr, col, r, dwdr, f_all, vol_all, a_all, n, dim, normalize):
 
 
 @njit(parallel=True, cache=True)
-def moment_ratio(ptr, col, r, dwdr, vol_all, n, dim):
+def moment_ratio(ptr, col, x_all, Fij, vol_all, n, dim):
     """Per row, V_i / (m_i / d) with m_i the second-moment sum of :func:`laplacian`: the
     factor by which its ``normalize`` option rescales row i (1.008 on a lattice at
     h = 1.5 dx)."""
@@ -305,22 +327,22 @@ def moment_ratio(ptr, col, r, dwdr, vol_all, n, dim):
         mom = 0.0
         for k in range(ptr[i], ptr[i + 1]):
             j = col[k]
-            mom -= 0.5 * (vi2 + vol_all[j] * vol_all[j]) * dwdr[k] / r[k] * r[k] * r[k]
+            mom -= 0.5 * (vi2 + vol_all[j] * vol_all[j]) * Fij[k] * pair_r2(x_all, i, j)
         out[i] = dim * vol_all[i] / mom if mom > 0.0 else 1.0
     return out
 
 
-def weighted_gradient(ptr, col, dx, r, dwdr, f_all, vol_all, a_all, n, Linv, use_corr):
+def weighted_gradient(ptr, col, x_all, Fij, f_all, vol_all, a_all, n, Linv, use_corr):
     """G_i(f; a), the pressure-force gradient (module docstring); shape (n, dim)."""
-    if dx.shape[1] == 2:
-        return _weighted_gradient_2d(ptr, col, dx, r, dwdr, f_all, vol_all, a_all, n, Linv,
+    if x_all.shape[1] == 2:
+        return _weighted_gradient_2d(ptr, col, x_all, Fij, f_all, vol_all, a_all, n, Linv,
                                      use_corr)
-    return _weighted_gradient_nd(ptr, col, dx, r, dwdr, f_all, vol_all, a_all, n, Linv,
+    return _weighted_gradient_nd(ptr, col, x_all, Fij, f_all, vol_all, a_all, n, Linv,
                                  use_corr)
 
 
 @njit(parallel=True, cache=True)
-def _weighted_gradient_2d(ptr, col, dx, r, dwdr, f_all, vol_all, a_all, n, Linv, use_corr):
+def _weighted_gradient_2d(ptr, col, x_all, Fij, f_all, vol_all, a_all, n, Linv, use_corr):
     out = np.empty((n, 2))
     for i in prange(n):
         vi2 = vol_all[i] * vol_all[i]
@@ -331,9 +353,9 @@ def _weighted_gradient_2d(ptr, col, dx, r, dwdr, f_all, vol_all, a_all, n, Linv,
         for k in range(ptr[i], ptr[i + 1]):
             j = col[k]
             aij = ai * a_all[j] / (ai + a_all[j])  # half the harmonic mean
-            f = (vi2 + vol_all[j] * vol_all[j]) * aij * (f_all[j] - fi) * dwdr[k] / r[k]
-            g0 += f * dx[k, 0]
-            g1 += f * dx[k, 1]
+            f = (vi2 + vol_all[j] * vol_all[j]) * aij * (f_all[j] - fi) * Fij[k]
+            g0 += f * (x_all[i, 0] - x_all[col[k], 0])
+            g1 += f * (x_all[i, 1] - x_all[col[k], 1])
         g0 /= vol_all[i]
         g1 /= vol_all[i]
         store_corrected_2d(Linv, i, g0, g1, use_corr, out)
@@ -341,8 +363,8 @@ def _weighted_gradient_2d(ptr, col, dx, r, dwdr, f_all, vol_all, a_all, n, Linv,
 
 
 @njit(parallel=True, cache=True)
-def _weighted_gradient_nd(ptr, col, dx, r, dwdr, f_all, vol_all, a_all, n, Linv, use_corr):
-    dim = dx.shape[1]
+def _weighted_gradient_nd(ptr, col, x_all, Fij, f_all, vol_all, a_all, n, Linv, use_corr):
+    dim = x_all.shape[1]
     out = np.zeros((n, dim))
     for i in prange(n):
         vi2 = vol_all[i] * vol_all[i]
@@ -350,9 +372,9 @@ def _weighted_gradient_nd(ptr, col, dx, r, dwdr, f_all, vol_all, a_all, n, Linv,
         for k in range(ptr[i], ptr[i + 1]):
             j = col[k]
             aij = a_all[i] * a_all[j] / (a_all[i] + a_all[j])  # half the harmonic mean
-            f = (vi2 + vol_all[j] * vol_all[j]) * aij * (f_all[j] - f_all[i]) * dwdr[k] / r[k]
+            f = (vi2 + vol_all[j] * vol_all[j]) * aij * (f_all[j] - f_all[i]) * Fij[k]
             for a in range(dim):
-                g[a] += f * dx[k, a]
+                g[a] += f * (x_all[i, a] - x_all[col[k], a])
         for a in range(dim):
             g[a] /= vol_all[i]
         store_corrected(Linv, i, g, use_corr, out)
@@ -421,7 +443,7 @@ def _laplacian_pattern(ptr, col, src_all, n):
 
 
 @njit(parallel=True, cache=True)
-def _laplacian_values(ptr, col, r, dwdr, vol_all, a_all, sign_all, offset_all, n,
+def _laplacian_values(ptr, col, Fij, vol_all, a_all, sign_all, offset_all, n,
                       indptr, pos, dpos):
     data = np.empty(indptr[n])
     rhs_extra = np.empty(n)
@@ -434,7 +456,7 @@ def _laplacian_values(ptr, col, r, dwdr, vol_all, a_all, sign_all, offset_all, n
         for k in range(ptr[i], ptr[i + 1]):
             j = col[k]
             aij = 2.0 * a_all[i] * a_all[j] / (a_all[i] + a_all[j])
-            wgt = (vi2 + vol_all[j] * vol_all[j]) * aij * dwdr[k] / r[k]   # < 0
+            wgt = (vi2 + vol_all[j] * vol_all[j]) * aij * Fij[k]   # < 0
             diag -= wgt
             data[pos[k]] += wgt * sign_all[j]
             extra += wgt * offset_all[j]
@@ -443,7 +465,7 @@ def _laplacian_values(ptr, col, r, dwdr, vol_all, a_all, sign_all, offset_all, n
     return data, rhs_extra
 
 
-def assemble_laplacian(ptr, col, r, dwdr, vol_all, a_all, src_all, sign_all, offset_all, n,
+def assemble_laplacian(ptr, col, Fij, vol_all, a_all, src_all, sign_all, offset_all, n,
                        cache=None):
     """CSR arrays of A = -V_i L_i (symmetric positive semi-definite) with ghosts folded in.
 
@@ -469,7 +491,7 @@ def assemble_laplacian(ptr, col, r, dwdr, vol_all, a_all, src_all, sign_all, off
         if cache is not None:
             cache["laplacian"] = (src_all, ptr, pat)
     indices, indptr, pos, dpos = pat
-    data, extra = _laplacian_values(ptr, col, r, dwdr, vol_all, a_all, sign_all, offset_all, n,
+    data, extra = _laplacian_values(ptr, col, Fij, vol_all, a_all, sign_all, offset_all, n,
                                     indptr, pos, dpos)
     return data, indices, indptr, extra
 
@@ -487,30 +509,31 @@ def backward_euler_system(nl, vol_all, a_all, src_all, ghost_sign, ghost_offset,
     n = nl.n
     sign_all = np.concatenate([np.ones(n), ghost_sign])
     off_all = np.concatenate([np.zeros(n), ghost_offset])
-    data, indices, indptr, extra = assemble_laplacian(nl.ptr, nl.col, nl.r, nl.dwdr, vol_all,
+    data, indices, indptr, extra = assemble_laplacian(nl.ptr, nl.col, nl.Fij, vol_all,
                                                       a_all, src_all, sign_all, off_all, n,
                                                       cache=nl.patterns)
-    scale = float(np.median(moment_ratio(nl.ptr, nl.col, nl.r, nl.dwdr, vol_all, n, dim)))
+    scale = float(np.median(moment_ratio(nl.ptr, nl.col, nl.x_all, nl.Fij, vol_all, n, dim)))
     A = csr_from_arrays(data * scale, indices, indptr, n) + sp.diags(diag, format="csr")
     return A, extra * scale
 
 
 @njit(parallel=True, cache=True)
-def xu_shift_sum(ptr, col, dx, r, n):
+def xu_shift_sum(ptr, col, x_all, n):
     """sum_j (x_i - x_j) / r_ij^3 over neighbours (Xu, Stansby & Laurence 2009)."""
-    dim = dx.shape[1]
+    dim = x_all.shape[1]
     out = np.empty((n, dim))
     for i in prange(n):
         s0 = 0.0
         s1 = 0.0
         s2 = 0.0
         for k in range(ptr[i], ptr[i + 1]):
-            ir3 = 1.0 / (r[k] * r[k] * r[k])
-            s0 += dx[k, 0] * ir3
+            r2 = pair_r2(x_all, i, col[k])
+            ir3 = 1.0 / (r2 * np.sqrt(r2))
+            s0 += (x_all[i, 0] - x_all[col[k], 0]) * ir3
             if dim > 1:
-                s1 += dx[k, 1] * ir3
+                s1 += (x_all[i, 1] - x_all[col[k], 1]) * ir3
             if dim > 2:
-                s2 += dx[k, 2] * ir3
+                s2 += (x_all[i, 2] - x_all[col[k], 2]) * ir3
         out[i, 0] = s0
         if dim > 1:
             out[i, 1] = s1

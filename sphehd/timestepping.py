@@ -49,15 +49,16 @@ def prepare(model) -> StepContext:
         x_all = np.concatenate([p.x, ghosts.x])
         src_all = ghosts.src_all
     with model.timer("neighbours"):
-        nl = build_neighbors(x_all, n, model.h, model.kind, model.rc, model.workspace)
+        nl = build_neighbors(x_all, n, model.h, model.kind, model.rc, model.workspace,
+                             w0=model.w0, shift_sums=model.numerics.shift_alpha != 0.0)
     with model.timer("properties"):
-        sumw = ops.sum_kernel_r(nl.ptr, nl.r, n, model.w0, model.h, model.kind, model.dim)
+        sumw = nl.sumw
         p.vol = 1.0 / sumw
         p.rho = p.m * sumw
         vol_all = p.vol[src_all]
         rho_all = p.rho[src_all]
         mu_all = model.prop("mu")[src_all]
-        Linv = ops.correction_matrices(nl.ptr, nl.col, nl.dx, nl.r, nl.dwdr, vol_all, n)
+        Linv = ops.correction_matrices(nl.ptr, nl.col, nl.x_all, nl.Fij, vol_all, n)
         vsign, voff = ghosts.vector_map(p.x, model.bcs.velocity)
         v_all = ghosts.extend(p.v, vsign, voff)
     ctx = StepContext(ghosts=ghosts, x_all=x_all, src_all=src_all, nl=nl, vol_all=vol_all,

@@ -65,16 +65,16 @@ def test_stress_divergence_matches_point_form_in_a_smooth_medium():
     eps_all = 1.0 + 0.5 * np.sin(2 * xa[:, 0]) * np.cos(xa[:, 1])
     phi_all = np.sin(xa[:, 0]) + xa[:, 1] ** 2
     n = nl.n
-    E = -ops.gradient(nl.ptr, nl.col, nl.dx, nl.r, nl.dwdr, phi_all, ctx.vol_all, n, ctx.Linv, True)
+    E = -ops.gradient(nl.ptr, nl.col, nl.x_all, nl.Fij, phi_all, ctx.vol_all, n, ctx.Linv, True)
     E_all = -np.stack([np.cos(xa[:, 0]), 2 * xa[:, 1]], axis=1)   # exact field on all points
-    q = ops.divergence(nl.ptr, nl.col, nl.dx, nl.r, nl.dwdr, eps_all[:, None] * E_all,
+    q = ops.divergence(nl.ptr, nl.col, nl.x_all, nl.Fij, eps_all[:, None] * E_all,
                        ctx.vol_all, n, ctx.Linv, True)
-    geps = ops.gradient(nl.ptr, nl.col, nl.dx, nl.r, nl.dwdr, eps_all, ctx.vol_all, n, ctx.Linv, True)
+    geps = ops.gradient(nl.ptr, nl.col, nl.x_all, nl.Fij, eps_all, ctx.vol_all, n, ctx.Linv, True)
     T = maxwell_stress(E_all, eps_all)
     rho_all = np.ones(len(xa))
-    f_stress = stress_divergence(nl.ptr, nl.col, nl.dx, nl.r, nl.dwdr, T, ctx.vol_all,
+    f_stress = stress_divergence(nl.ptr, nl.col, nl.x_all, nl.Fij, T, ctx.vol_all,
                                  rho_all, n, ctx.Linv, False)
-    f_bal = stress_divergence(nl.ptr, nl.col, nl.dx, nl.r, nl.dwdr, T, ctx.vol_all,
+    f_bal = stress_divergence(nl.ptr, nl.col, nl.x_all, nl.Fij, T, ctx.vol_all,
                               rho_all, n, ctx.Linv, True)
     f_point = point_force(q, E_all[:n], geps)
     x = m.particles.x

@@ -65,9 +65,9 @@ def test_csf_is_balanced_by_pressure_of_same_operator():
     gamma, kappa = 0.01, 100.0
     kap_all = np.full(nl.n_all, kappa)
     rel_all = np.ones(nl.n_all, dtype=bool)
-    a_s = csf_balanced(nl.ptr, nl.col, nl.dx, nl.r, nl.dwdr, ctx.C_all, kap_all, rel_all,
+    a_s = csf_balanced(nl.ptr, nl.col, nl.x_all, nl.Fij, ctx.C_all, kap_all, rel_all,
                        ctx.vol_all, ctx.rho_all, np.full(nl.n_all, gamma), nl.n, ctx.Linv)
-    gp = ops.weighted_gradient(nl.ptr, nl.col, nl.dx, nl.r, nl.dwdr, gamma * kappa * ctx.C_all,
+    gp = ops.weighted_gradient(nl.ptr, nl.col, nl.x_all, nl.Fij, gamma * kappa * ctx.C_all,
                                ctx.vol_all, 1.0 / ctx.rho_all, nl.n, ctx.Linv, True)
     np.testing.assert_allclose(a_s, gp, rtol=1e-12, atol=1e-12 * np.abs(gp).max())
     assert np.abs(gp).max() > 0

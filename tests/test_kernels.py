@@ -40,3 +40,15 @@ def test_wendland_value_matches_spec_formula():
     np.testing.assert_allclose(w(q * h, h, 2), ref, rtol=1e-13, atol=1e-15)
     dref = 7 / (4 * np.pi) / h**3 * np.where(q <= 2, -5 * q * (1 - q / 2) ** 3, 0.0)
     np.testing.assert_allclose(dwdr(q * h, h, 2), dref, rtol=1e-13, atol=1e-15)
+
+
+@pytest.mark.parametrize("kernel", ["wendland", "cubic"])
+def test_pair_factor_is_dwdr_over_r(kernel):
+    """kernel_F (what the neighbour list stores) equals (dW/dr)/r, finite at r = 0."""
+    from sphehd.kernels import KERNEL_CODES, kernel_F
+    h = 0.7
+    kind = KERNEL_CODES[kernel]
+    r = np.linspace(1e-3, 2.2 * h, 301)
+    F = np.array([kernel_F(kind, x, h, 2) for x in r])
+    np.testing.assert_allclose(F, dwdr(r, h, 2, kernel) / r, rtol=1e-12, atol=1e-14)
+    assert np.isfinite(kernel_F(kind, 0.0, h, 2))

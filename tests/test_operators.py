@@ -19,10 +19,10 @@ def setup(jitter=0.0, n=30, periodic=False):
     g = make_ghosts(x, box, 2 * h)
     x_all = np.concatenate([x, g.x])
     nl = build_neighbors(x_all, x.shape[0], h, WENDLAND_C2)
-    sumw = ops.sum_kernel_r(nl.ptr, nl.r, nl.n, kernel_w(WENDLAND_C2, 0.0, h, 2), h, WENDLAND_C2, 2)
+    sumw = ops.sum_kernel_r(nl.ptr, nl.col, nl.x_all, nl.n, kernel_w(WENDLAND_C2, 0.0, h, 2), h, WENDLAND_C2, 2)
     vol = 1.0 / sumw
     vol_all = vol[g.src_all]
-    Linv = ops.correction_matrices(nl.ptr, nl.col, nl.dx, nl.r, nl.dwdr, vol_all, nl.n)
+    Linv = ops.correction_matrices(nl.ptr, nl.col, nl.x_all, nl.Fij, vol_all, nl.n)
     return x, x_all, g, nl, vol_all, Linv, h
 
 
@@ -35,15 +35,15 @@ def test_corrected_gradient_of_linear_field_is_exact_in_bulk(jitter):
     x, x_all, g, nl, vol_all, Linv, h = setup(jitter)
     a = np.array([1.7, -0.6])
     f_all = x_all @ a + 3.0
-    gr = ops.gradient(nl.ptr, nl.col, nl.dx, nl.r, nl.dwdr, f_all, vol_all, nl.n, Linv, True)
+    gr = ops.gradient(nl.ptr, nl.col, nl.x_all, nl.Fij, f_all, vol_all, nl.n, Linv, True)
     m = bulk(x, h)
     np.testing.assert_allclose(gr[m], np.broadcast_to(a, gr[m].shape), atol=1e-12)
     # the same with a constant added: the difference form does not see it
-    gr2 = ops.gradient(nl.ptr, nl.col, nl.dx, nl.r, nl.dwdr, f_all + 1e3, vol_all, nl.n, Linv,
+    gr2 = ops.gradient(nl.ptr, nl.col, nl.x_all, nl.Fij, f_all + 1e3, vol_all, nl.n, Linv,
                        True)
     np.testing.assert_allclose(gr2[m], gr[m], atol=1e-9)
     # uncorrected gradient is not exact on jittered particles (the test can fail)
-    raw = ops.gradient(nl.ptr, nl.col, nl.dx, nl.r, nl.dwdr, f_all, vol_all, nl.n, Linv, False)
+    raw = ops.gradient(nl.ptr, nl.col, nl.x_all, nl.Fij, f_all, vol_all, nl.n, Linv, False)
     if jitter:
         assert np.abs(raw[m] - a).max() > 1e-3
 
@@ -51,7 +51,7 @@ def test_corrected_gradient_of_linear_field_is_exact_in_bulk(jitter):
 def test_corrected_divergence_of_linear_field():
     x, x_all, g, nl, vol_all, Linv, h = setup(0.2)
     v_all = np.stack([2 * x_all[:, 0] + x_all[:, 1], -0.5 * x_all[:, 1]], axis=1)
-    div = ops.divergence(nl.ptr, nl.col, nl.dx, nl.r, nl.dwdr, v_all, vol_all, nl.n, Linv, True)
+    div = ops.divergence(nl.ptr, nl.col, nl.x_all, nl.Fij, v_all, vol_all, nl.n, Linv, True)
     m = bulk(x, h)
     np.testing.assert_allclose(div[m], 1.5, atol=1e-11)
 
@@ -66,7 +66,7 @@ def test_laplacian_of_quadratic_field():
         x, x_all, g, nl, vol_all, Linv, h = setup(jitter)
         f_all = (x_all[:, 0] ** 2 + 3 * x_all[:, 1] ** 2)[:, None]
         a = np.ones(x_all.shape[0])
-        lap = ops.laplacian(nl.ptr, nl.col, nl.r, nl.dwdr, f_all, vol_all, a, nl.n, 2,
+        lap = ops.laplacian(nl.ptr, nl.col, nl.x_all, nl.Fij, f_all, vol_all, a, nl.n, 2,
                             norm)[:, 0]
         m = bulk(x, h)
         err = np.abs(lap[m] / 8.0 - 1.0)
@@ -83,7 +83,7 @@ def test_laplacian_harmonic_mean_of_coefficient():
     a_all = np.where(x_all[:, 1] < 0.5, 1.0, 4.0)
     y = x_all[:, 1]
     f = np.where(y < 0.5, 4 * y, 2.0 + (y - 0.5))[:, None]
-    lap = ops.laplacian(nl.ptr, nl.col, nl.r, nl.dwdr, f, vol_all, a_all, nl.n, 2, False)[:, 0]
+    lap = ops.laplacian(nl.ptr, nl.col, nl.x_all, nl.Fij, f, vol_all, a_all, nl.n, 2, False)[:, 0]
     m = (x[:, 1] > 2 * h) & (x[:, 1] < 1 - 2 * h)     # away from the periodic seam
     scale = 4 / (1 / 40)
     assert np.abs(lap[m]).max() < 0.05 * scale
@@ -92,7 +92,7 @@ def test_laplacian_harmonic_mean_of_coefficient():
     j = nl.col
     vi, vj = vol_all[rows], vol_all[j]
     ar = 0.5 * (a_all[rows] + a_all[j])
-    terms = (vi**2 + vj**2) * ar * nl.dwdr / nl.r * (f[rows, 0] - f[j, 0])
+    terms = (vi**2 + vj**2) * ar * nl.Fij * (f[rows, 0] - f[j, 0])
     lap_ar = np.bincount(rows, terms, minlength=nl.n) / vol_all[: nl.n]
     assert np.abs(lap[m]).max() < 0.5 * np.abs(lap_ar[m]).max()
 
@@ -106,14 +106,14 @@ def test_ppe_matrix_symmetric_with_mirror_ghosts():
         sign_all = np.concatenate([np.ones(n), sign])
         off_all = np.concatenate([np.zeros(n), off])
         a_all = np.ones(x_all.shape[0])
-        data, ind, ptr, extra = ops.assemble_laplacian(nl.ptr, nl.col, nl.r, nl.dwdr, vol_all,
+        data, ind, ptr, extra = ops.assemble_laplacian(nl.ptr, nl.col, nl.Fij, vol_all,
                                                        a_all, g.src_all, sign_all, off_all, n)
         A = csr_from_arrays(data, ind, ptr, n)
         assert abs(A - A.T).max() <= 1e-12 * abs(A).max()
         f = np.random.default_rng(0).random(n)
         # A f + extra equals -V L(f) computed from explicit ghost values
         f_all = g.extend(f, sign, off)[:, None]
-        lap = ops.laplacian(nl.ptr, nl.col, nl.r, nl.dwdr, f_all, vol_all, a_all, n, 2, False)[:, 0]
+        lap = ops.laplacian(nl.ptr, nl.col, nl.x_all, nl.Fij, f_all, vol_all, a_all, n, 2, False)[:, 0]
         np.testing.assert_allclose(A @ f + extra, -vol_all[:n] * lap, rtol=1e-10,
                                    atol=1e-10 * abs(vol_all[:n] * lap).max())
 
@@ -138,10 +138,10 @@ def test_laplacian_pattern_matches_coo_reference():
     rows = np.repeat(np.arange(n), np.diff(nl.ptr))
     j = nl.col.astype(np.int64)
     for a in (np.ones(n + ng), rng.random(n + ng) + 0.5):
-        data, ind, ptr, extra = ops.assemble_laplacian(nl.ptr, nl.col, nl.r, nl.dwdr, vol, a,
+        data, ind, ptr, extra = ops.assemble_laplacian(nl.ptr, nl.col, nl.Fij, vol, a,
                                                        src_all, sg, off, n, cache=nl.patterns)
         A = sp.csr_matrix((data, ind, ptr), shape=(n, n))
-        w = (vol[rows]**2 + vol[j]**2) * 2 * a[rows] * a[j] / (a[rows] + a[j]) * nl.dwdr / nl.r
+        w = (vol[rows]**2 + vol[j]**2) * 2 * a[rows] * a[j] / (a[rows] + a[j]) * nl.Fij
         R = sp.coo_matrix((w * sg[j], (rows, src_all[j])), shape=(n, n)).tocsr() \
             + sp.diags(-np.bincount(rows, w, minlength=n))
         assert abs(A - R).max() <= 1e-14 * abs(R).max()

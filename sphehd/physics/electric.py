@@ -65,7 +65,7 @@ def maxwell_stress(E_all, eps_all):
 
 
 @njit(parallel=True, cache=True)
-def _stress_divergence_2d(ptr, col, dx, r, dwdr, T_all, vol_all, rho_all, n, Linv, balanced,
+def _stress_divergence_2d(ptr, col, x_all, Fij, T_all, vol_all, rho_all, n, Linv, balanced,
                           rows):
     """2D path of :func:`stress_divergence` with scalar accumulators (no per-particle
     array): the same sums in the same order, about twice as fast."""
@@ -92,13 +92,13 @@ def _stress_divergence_2d(ptr, col, dx, r, dwdr, T_all, vol_all, rho_all, n, Lin
                 wgt = (vi2 + vol_all[j] * vol_all[j]) / (vol_all[i] * (rho_all[i] + rho_all[j]))
             else:
                 wgt = vol_all[j] / rho_all[i]
-            f = wgt * dwdr[k] / r[k]
+            f = wgt * Fij[k]
             d00 = T_all[j, 0, 0] - t00
             d01 = T_all[j, 0, 1] - t01
             d10 = T_all[j, 1, 0] - t10
             d11 = T_all[j, 1, 1] - t11
-            f0 = f * dx[k, 0]
-            f1 = f * dx[k, 1]
+            f0 = f * (x_all[i, 0] - x_all[col[k], 0])
+            f1 = f * (x_all[i, 1] - x_all[col[k], 1])
             g000 += f0 * d00
             g001 += f0 * d01
             g010 += f0 * d10
@@ -115,24 +115,24 @@ def _stress_divergence_2d(ptr, col, dx, r, dwdr, T_all, vol_all, rho_all, n, Lin
     return out
 
 
-def stress_divergence(ptr, col, dx, r, dwdr, T_all, vol_all, rho_all, n, Linv, balanced,
+def stress_divergence(ptr, col, x_all, Fij, T_all, vol_all, rho_all, n, Linv, balanced,
                       rows=None):
     """Acceleration (div T)_i / rho_i, shape (n, dim), in the stress or balanced form
     (module docstring); Bonet-Lok corrected. ``rows``: a boolean mask of the rows to
     compute (the others are 0), e.g. the band where the force is applied."""
     if rows is None:
         rows = np.ones(n, dtype=np.bool_)
-    if dx.shape[1] == 2:
-        return _stress_divergence_2d(ptr, col, dx, r, dwdr, T_all, vol_all, rho_all, n, Linv,
+    if x_all.shape[1] == 2:
+        return _stress_divergence_2d(ptr, col, x_all, Fij, T_all, vol_all, rho_all, n, Linv,
                                      balanced, rows)
-    return _stress_divergence_nd(ptr, col, dx, r, dwdr, T_all, vol_all, rho_all, n, Linv,
+    return _stress_divergence_nd(ptr, col, x_all, Fij, T_all, vol_all, rho_all, n, Linv,
                                  balanced, rows)
 
 
 @njit(parallel=True, cache=True)
-def _stress_divergence_nd(ptr, col, dx, r, dwdr, T_all, vol_all, rho_all, n, Linv, balanced,
+def _stress_divergence_nd(ptr, col, x_all, Fij, T_all, vol_all, rho_all, n, Linv, balanced,
                           rows):
-    dim = dx.shape[1]
+    dim = x_all.shape[1]
     out = np.zeros((n, dim))
     for i in prange(n):
         if not rows[i]:
@@ -145,9 +145,9 @@ def _stress_divergence_nd(ptr, col, dx, r, dwdr, T_all, vol_all, rho_all, n, Lin
                 wgt = (vi2 + vol_all[j] * vol_all[j]) / (vol_all[i] * (rho_all[i] + rho_all[j]))
             else:
                 wgt = vol_all[j] / rho_all[i]
-            f = wgt * dwdr[k] / r[k]
+            f = wgt * Fij[k]
             for c in range(dim):
-                fc = f * dx[k, c]
+                fc = f * (x_all[i, c] - x_all[col[k], c])
                 for a in range(dim):
                     for b in range(dim):
                         G[c, a, b] += fc * (T_all[j, a, b] - T_all[i, a, b])
@@ -242,7 +242,7 @@ class ElectricField:
             sign_all = np.concatenate([np.ones(n), psign])
             off_all = np.concatenate([np.zeros(n), poff])
             data, indices, indptr, extra = ops.assemble_laplacian(
-                nl.ptr, nl.col, nl.r, nl.dwdr, ctx.vol_all, coef[ctx.src_all], ctx.src_all,
+                nl.ptr, nl.col, nl.Fij, ctx.vol_all, coef[ctx.src_all], ctx.src_all,
                 sign_all, off_all, n, cache=nl.patterns)
             A = csr_from_arrays(data, indices, indptr, n)
             b = -extra
@@ -288,7 +288,7 @@ class ElectricField:
         g = ctx.ghosts
         x = model.particles.x
         phi_all = g.extend(phi, *pmap)
-        gphi = ops.gradient(nl.ptr, nl.col, nl.dx, nl.r, nl.dwdr, phi_all, ctx.vol_all, n,
+        gphi = ops.gradient(nl.ptr, nl.col, nl.x_all, nl.Fij, phi_all, ctx.vol_all, n,
                             ctx.Linv, True)
         E = -gphi
         gsign, goff = g.gradient_map(x, self.bcs)
@@ -299,12 +299,12 @@ class ElectricField:
         E_all = g.extend(E, gsign, -goff)
         eps = model.prop("eps")
         eps_all = eps[ctx.src_all]
-        q = ops.divergence(nl.ptr, nl.col, nl.dx, nl.r, nl.dwdr,
+        q = ops.divergence(nl.ptr, nl.col, nl.x_all, nl.Fij,
                            eps_all[:, None] * E_all, ctx.vol_all, n, ctx.Linv, True)
         T_all = maxwell_stress(E_all, eps_all)
         band = property_band(nl.ptr, nl.col, eps_all, model.prop("cond")[ctx.src_all], n)
         band = dilate(nl.ptr, nl.col, band[ctx.src_all], n)
-        acc = stress_divergence(nl.ptr, nl.col, nl.dx, nl.r, nl.dwdr, T_all, ctx.vol_all,
+        acc = stress_divergence(nl.ptr, nl.col, nl.x_all, nl.Fij, T_all, ctx.vol_all,
                                 ctx.rho_all, n, ctx.Linv,
                                 model.numerics.electric_force == "balanced", rows=band)
         # where eps and cond are uniform over the kernel support, div T = q E = 0 exactly

@@ -58,7 +58,7 @@ class HeatConduction:
             sgn, off = self.ghost_map(model, ctx)
             if not self.implicit:
                 T_all = ctx.ghosts.extend(T, sgn, off)
-                lap = ops.laplacian(nl.ptr, nl.col, nl.r, nl.dwdr, T_all[:, None], ctx.vol_all,
+                lap = ops.laplacian(nl.ptr, nl.col, nl.x_all, nl.Fij, T_all[:, None], ctx.vol_all,
                                     k_all, n, model.dim, True)[:, 0]
                 T_new = T + dt * lap / rhocp
             else:

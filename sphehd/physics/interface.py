@@ -36,9 +36,9 @@ def shepard_colour(ptr, col, w, c_all, n, w0):
 
 
 @njit(parallel=True, cache=True)
-def adami_curvature(ptr, col, dx, r, dwdr, nhat_all, rel_all, vol_all, n):
+def adami_curvature(ptr, col, x_all, Fij, nhat_all, rel_all, vol_all, n):
     """Adami et al. (2010) curvature at reliable particles (0 elsewhere)."""
-    dim = dx.shape[1]
+    dim = x_all.shape[1]
     kappa = np.zeros(n)
     for i in prange(n):
         if not rel_all[i]:
@@ -49,24 +49,24 @@ def adami_curvature(ptr, col, dx, r, dwdr, nhat_all, rel_all, vol_all, n):
             j = col[k]
             if not rel_all[j]:
                 continue
-            f = dwdr[k] / r[k]
+            f = Fij[k]
             dot = 0.0
             for a in range(dim):
-                dot += (nhat_all[i, a] - nhat_all[j, a]) * f * dx[k, a]
+                dot += (nhat_all[i, a] - nhat_all[j, a]) * f * (x_all[i, a] - x_all[col[k], a])
             num += dot * vol_all[j]
-            den += r[k] * abs(dwdr[k]) * vol_all[j]
+            den += ops.pair_r2(x_all, i, j) * abs(Fij[k]) * vol_all[j]
         if den > 0.0:
             kappa[i] = dim * num / den
     return kappa
 
 
 @njit(parallel=True, cache=True)
-def corrected_curvature(ptr, col, dx, r, dwdr, nhat_all, rel_all, vol_all, n):
+def corrected_curvature(ptr, col, x_all, Fij, nhat_all, rel_all, vol_all, n):
     """kappa_i = -tr(B_i^-1 G_i) over reliable neighbours, with
     G_ab = sum_j V_j dW_a (n^_j - n^_i)_b and B the Bonet-Lok matrix of the same truncated
     neighbourhood: exact for a linear normal field even where the band of reliable
     normals cuts the kernel support (the band edges, where the Adami form is biased)."""
-    dim = dx.shape[1]
+    dim = x_all.shape[1]
     kappa = np.zeros(n)
     for i in prange(n):
         if not rel_all[i]:
@@ -77,11 +77,11 @@ def corrected_curvature(ptr, col, dx, r, dwdr, nhat_all, rel_all, vol_all, n):
             j = col[k]
             if not rel_all[j]:
                 continue
-            f = vol_all[j] * dwdr[k] / r[k]
+            f = vol_all[j] * Fij[k]
             for a in range(dim):
                 for b in range(dim):
-                    G[a, b] += f * dx[k, a] * (nhat_all[j, b] - nhat_all[i, b])
-                    B[a, b] -= f * dx[k, a] * dx[k, b]
+                    G[a, b] += f * (x_all[i, a] - x_all[col[k], a]) * (nhat_all[j, b] - nhat_all[i, b])
+                    B[a, b] -= f * (x_all[i, a] - x_all[col[k], a]) * (x_all[i, b] - x_all[col[k], b])
         Binv = np.zeros((dim, dim))
         ops._inv_small(B, Binv)
         s = 0.0
@@ -123,7 +123,7 @@ class InterfaceGeometry:
         c = (model.particles.phase == 1).astype(np.float64)
         C = shepard_colour(nl.ptr, nl.col, nl.w, c[ctx.src_all], n, model.w0)
         C_all = C[ctx.src_all]
-        gradC = ops.gradient(nl.ptr, nl.col, nl.dx, nl.r, nl.dwdr, C_all, ctx.vol_all, n,
+        gradC = ops.gradient(nl.ptr, nl.col, nl.x_all, nl.Fij, C_all, ctx.vol_all, n,
                              ctx.Linv, True)
         mag = ops.row_norm(gradC)
         reliable = mag > 0.01 / model.h
@@ -133,7 +133,7 @@ class InterfaceGeometry:
         nhat_all = np.concatenate([nhat, R * nhat[g.src]])
         rel_all = reliable[ctx.src_all]
         form = adami_curvature if model.numerics.curvature == "adami" else corrected_curvature
-        kappa = form(nl.ptr, nl.col, nl.dx, nl.r, nl.dwdr, nhat_all, rel_all, ctx.vol_all, n)
+        kappa = form(nl.ptr, nl.col, nl.x_all, nl.Fij, nhat_all, rel_all, ctx.vol_all, n)
         if model.numerics.curvature_smoothing:
             kappa = smooth_curvature(nl.ptr, nl.col, nl.w, kappa[ctx.src_all],
                                      mag[ctx.src_all], rel_all, n, model.w0)

@@ -31,7 +31,7 @@ class Marangoni:
         T_all = getattr(ctx, "T_all", None)
         if T_all is None:
             T_all = self.heat.extended(model, ctx)
-        gT = ops.gradient(nl.ptr, nl.col, nl.dx, nl.r, nl.dwdr, T_all, ctx.vol_all, nl.n,
+        gT = ops.gradient(nl.ptr, nl.col, nl.x_all, nl.Fij, T_all, ctx.vol_all, nl.n,
                           ctx.Linv, True)
         gs = self.gamma_T * gT
         gC = ctx.gradC

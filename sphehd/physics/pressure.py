@@ -105,14 +105,14 @@ def assemble_ppe(model, ctx, v_star, dt):
     g = ctx.ghosts
     sgn, off = g.vector_map(model.particles.x, model.bcs.velocity, normal_even=True)
     v_all = g.extend(v_star, sgn, off)
-    div = ops.divergence(nl.ptr, nl.col, nl.dx, nl.r, nl.dwdr, v_all, ctx.vol_all, n,
+    div = ops.divergence(nl.ptr, nl.col, nl.x_all, nl.Fij, v_all, ctx.vol_all, n,
                          ctx.Linv, model.numerics.grad_correction)
     psign, poff = pressure_ghost_map(model, ctx, v_star, dt)
     sign_all = np.concatenate([np.ones(n), psign])
     off_all = np.concatenate([np.zeros(n), poff])
     a_all = 1.0 / ctx.rho_all
     data, indices, indptr, extra = ops.assemble_laplacian(
-        nl.ptr, nl.col, nl.r, nl.dwdr, ctx.vol_all, a_all, ctx.src_all, sign_all, off_all, n,
+        nl.ptr, nl.col, nl.Fij, ctx.vol_all, a_all, ctx.src_all, sign_all, off_all, n,
         cache=nl.patterns)
     A = csr_from_arrays(data, indices, indptr, n)
     src = div / dt
@@ -139,6 +139,6 @@ def pressure_acceleration(model, ctx, p, pmap):
     """-G(p; 1/rho): the pressure force per unit mass, shape (n, dim)."""
     nl = ctx.nl
     p_all = ctx.ghosts.extend(p, *pmap)
-    return -ops.weighted_gradient(nl.ptr, nl.col, nl.dx, nl.r, nl.dwdr, p_all, ctx.vol_all,
+    return -ops.weighted_gradient(nl.ptr, nl.col, nl.x_all, nl.Fij, p_all, ctx.vol_all,
                                   1.0 / ctx.rho_all, nl.n, ctx.Linv,
                                   model.numerics.grad_correction)

@@ -25,7 +25,7 @@ def xu_shift(model, ctx, vmax, dt):
     if a == 0.0 or vmax == 0.0:
         return None
     nl = ctx.nl
-    s = ops.xu_shift_sum(nl.ptr, nl.col, nl.dx, nl.r, nl.n)
+    s = nl.xu if nl.xu is not None else ops.xu_shift_sum(nl.ptr, nl.col, nl.x_all, nl.n)
     return a * model.dx**2 * vmax * dt * s
 
 
@@ -35,19 +35,19 @@ def correct_fields(model, ctx, dr, fields_all):
     (three separate gradients took twice as long at 40k particles)."""
     nl = ctx.nl
     F = np.ascontiguousarray(np.stack([np.asarray(f, dtype=np.float64) for f in fields_all]))
-    kern = _shift_correct_2d if nl.dx.shape[1] == 2 else _shift_correct
-    out = kern(nl.ptr, nl.col, nl.dx, nl.r, nl.dwdr, F, ctx.vol_all, nl.n, ctx.Linv,
+    kern = _shift_correct_2d if nl.x_all.shape[1] == 2 else _shift_correct
+    out = kern(nl.ptr, nl.col, nl.x_all, nl.Fij, F, ctx.vol_all, nl.n, ctx.Linv,
                np.ascontiguousarray(dr))
     return [out[c] for c in range(out.shape[0])]
 
 
 @njit(parallel=True, cache=True)
-def _shift_correct(ptr, col, dx, r, dwdr, F, vol_all, n, Linv, dr):
+def _shift_correct(ptr, col, x_all, Fij, F, vol_all, n, Linv, dr):
     """out[c, i] = F[c, i] + dr_i . L_i sum_j V_j (F[c, j] - F[c, i]) dW_ij/r_ij x_ij,
     the same sums as :func:`sphehd.operators.gradient` with the correction on. The
     fields of a row are done one after the other while its neighbour data is in cache."""
     nf = F.shape[0]
-    dim = dx.shape[1]
+    dim = x_all.shape[1]
     out = np.empty((nf, n))
     for i in prange(n):
         for c in range(nf):
@@ -57,12 +57,12 @@ def _shift_correct(ptr, col, dx, r, dwdr, F, vol_all, n, Linv, dr):
             g2 = 0.0
             for k in range(ptr[i], ptr[i + 1]):
                 j = col[k]
-                f = vol_all[j] * (F[c, j] - fi) * dwdr[k] / r[k]
-                g0 += f * dx[k, 0]
+                f = vol_all[j] * (F[c, j] - fi) * Fij[k]
+                g0 += f * (x_all[i, 0] - x_all[col[k], 0])
                 if dim > 1:
-                    g1 += f * dx[k, 1]
+                    g1 += f * (x_all[i, 1] - x_all[col[k], 1])
                 if dim > 2:
-                    g2 += f * dx[k, 2]
+                    g2 += f * (x_all[i, 2] - x_all[col[k], 2])
             s = fi
             for a in range(dim):
                 ga = Linv[i, a, 0] * g0
@@ -76,7 +76,7 @@ def _shift_correct(ptr, col, dx, r, dwdr, F, vol_all, n, Linv, dr):
 
 
 @njit(parallel=True, cache=True)
-def _shift_correct_2d(ptr, col, dx, r, dwdr, F, vol_all, n, Linv, dr):
+def _shift_correct_2d(ptr, col, x_all, Fij, F, vol_all, n, Linv, dr):
     """2D path of :func:`_shift_correct`: the pair weight once per pair, then the fields."""
     nf = F.shape[0]
     out = np.empty((nf, n))
@@ -88,21 +88,21 @@ def _shift_correct_2d(ptr, col, dx, r, dwdr, F, vol_all, n, Linv, dr):
             g0 = 0.0
             g1 = 0.0
             for k in range(ptr[i], ptr[i + 1]):
-                f = vol_all[col[k]] * (F[c, col[k]] - fi) * dwdr[k] / r[k]
-                g0 += f * dx[k, 0]
-                g1 += f * dx[k, 1]
+                f = vol_all[col[k]] * (F[c, col[k]] - fi) * Fij[k]
+                g0 += f * (x_all[i, 0] - x_all[col[k], 0])
+                g1 += f * (x_all[i, 1] - x_all[col[k], 1])
             out[c, i] = fi + dr[i, 0] * (Linv[i, 0, 0] * g0 + Linv[i, 0, 1] * g1) \
                 + dr[i, 1] * (Linv[i, 1, 0] * g0 + Linv[i, 1, 1] * g1)
     return out
 
 
 @njit(parallel=True, cache=True)
-def next_to_other_phase(ptr, col, r, phase_all, n, dist):
+def next_to_other_phase(ptr, col, x_all, phase_all, n, dist):
     """True for particles with a particle of the other phase closer than ``dist``."""
     out = np.zeros(n, dtype=np.bool_)
     for i in prange(n):
         for k in range(ptr[i], ptr[i + 1]):
-            if r[k] < dist and phase_all[col[k]] != phase_all[i]:
+            if ops.pair_r2(x_all, i, col[k]) < dist * dist and phase_all[col[k]] != phase_all[i]:
                 out[i] = True
                 break
     return out
@@ -115,7 +115,7 @@ def tangential_near_interface(ctx, dr, model=None):
     rel = ctx.reliable
     if model is not None and model.numerics.interface_shift_band == "contact":
         nl = ctx.nl
-        near = next_to_other_phase(nl.ptr, nl.col, nl.r, model.particles.phase[ctx.src_all],
+        near = next_to_other_phase(nl.ptr, nl.col, nl.x_all, model.particles.phase[ctx.src_all],
                                    nl.n, model.numerics.interface_contact * model.dx)
         rel = rel & near
     nh = ctx.nhat[rel]

@@ -26,9 +26,9 @@ from ..operators import store_corrected
 
 
 @njit(parallel=True, cache=True)
-def csf_balanced(ptr, col, dx, r, dwdr, C_all, kappa_all, rel_all, vol_all, rho_all, gamma_all,
+def csf_balanced(ptr, col, x_all, Fij, C_all, kappa_all, rel_all, vol_all, rho_all, gamma_all,
                  n, Linv):
-    dim = dx.shape[1]
+    dim = x_all.shape[1]
     out = np.zeros((n, dim))
     for i in prange(n):
         vi2 = vol_all[i] * vol_all[i]
@@ -48,9 +48,9 @@ def csf_balanced(ptr, col, dx, r, dwdr, C_all, kappa_all, rel_all, vol_all, rho_
                 continue
             gij = 0.5 * (gamma_all[i] + gamma_all[j])
             f = (vi2 + vol_all[j] * vol_all[j]) / (rho_all[i] + rho_all[j]) * gij * kij \
-                * dc * dwdr[k] / r[k]
+                * dc * Fij[k]
             for a in range(dim):
-                g[a] += f * dx[k, a]
+                g[a] += f * (x_all[i, a] - x_all[col[k], a])
         for a in range(dim):
             g[a] /= vol_all[i]
         store_corrected(Linv, i, g, True, out)
@@ -81,7 +81,7 @@ class SurfaceTension:
 
     def acceleration(self, model, ctx):
         nl = ctx.nl
-        return csf_balanced(nl.ptr, nl.col, nl.dx, nl.r, nl.dwdr, ctx.C_all, ctx.kappa_all,
+        return csf_balanced(nl.ptr, nl.col, nl.x_all, nl.Fij, ctx.C_all, ctx.kappa_all,
                             ctx.rel_all, ctx.vol_all, ctx.rho_all, self.gamma_of(model, ctx),
                             nl.n, ctx.Linv)
 

@@ -51,27 +51,27 @@ class Viscosity:
         if model.numerics.viscous_implicit:
             acc = np.zeros((nl.n, model.dim))
         else:
-            lap = ops.laplacian(nl.ptr, nl.col, nl.r, nl.dwdr, ctx.v_all, ctx.vol_all,
+            lap = ops.laplacian(nl.ptr, nl.col, nl.x_all, nl.Fij, ctx.v_all, ctx.vol_all,
                                 ctx.mu_all, nl.n, model.dim, True)
             acc = lap / ctx.rho_all[: nl.n, None]
         form = model.numerics.viscous_form
         # with one viscosity in every phase grad(mu) = 0: the term is skipped
         if form in ("full", "full_weighted") and len({f.mu for f in model.fluids}) > 1:
             if form == "full":
-                gmu = ops.gradient(nl.ptr, nl.col, nl.dx, nl.r, nl.dwdr, ctx.mu_all,
+                gmu = ops.gradient(nl.ptr, nl.col, nl.x_all, nl.Fij, ctx.mu_all,
                                    ctx.vol_all, nl.n, ctx.Linv, True) / ctx.rho_all[:nl.n, None]
             else:
                 # grad(mu)/rho in the density-weighted pair form of the pressure force
                 # (pair weight 2/(rho_i + rho_j)): with 1/rho_i the term on light particles
                 # next to a heavy viscous phase is ~mu_b/(rho_d h^2) stiff, and Hysing TC2
                 # (density ratio 1000) blew up within 0.14 s at the viscous time step.
-                gmu = ops.weighted_gradient(nl.ptr, nl.col, nl.dx, nl.r, nl.dwdr,
+                gmu = ops.weighted_gradient(nl.ptr, nl.col, nl.x_all, nl.Fij,
                                             ctx.mu_all, ctx.vol_all, 1.0 / ctx.rho_all, nl.n,
                                             ctx.Linv, True)
             if ops.max_norm(gmu) > 0:
                 extra = np.zeros_like(acc)
                 for b in range(model.dim):
-                    gvb = ops.gradient(nl.ptr, nl.col, nl.dx, nl.r, nl.dwdr,
+                    gvb = ops.gradient(nl.ptr, nl.col, nl.x_all, nl.Fij,
                                        np.ascontiguousarray(ctx.v_all[:, b]), ctx.vol_all,
                                        nl.n, ctx.Linv, True)
                     extra += gvb * gmu[:, b:b + 1]          # (d_a v_b)(d_b mu)/rho
