@@ -304,9 +304,7 @@ class _Csr:
     def __init__(self, M, dtype=np.float64):
         self.split = None
         self.mid = None
-        M = M.tocsr()
-        if not M.has_sorted_indices:
-            M.sort_indices()
+        M = M.tocsr()      # rows need not be sorted (the kernels only sum over them)
         self.indptr = _unsigned(M.indptr)
         self.indices = _unsigned(M.indices)
         self.data = M.data if M.data.dtype == dtype and M.data.flags.c_contiguous \

@@ -48,12 +48,13 @@ class SolveInfo:
 
 
 def csr_from_arrays(data, indices, indptr, n, canonical=True):
-    """CSR matrix from arrays; ``canonical``: rows already sorted with no duplicates
-    (as :func:`sphehd.operators.assemble_laplacian` makes them), so nothing is re-sorted."""
+    """CSR matrix from arrays. ``canonical``: no duplicate entries (rows need not be
+    sorted: :func:`sphehd.operators.assemble_laplacian` leaves the fluid rows unsorted),
+    so nothing is summed; else duplicates are summed (sorting the rows)."""
     A = sp.csr_matrix((data, indices, indptr.astype(np.int32) if indptr[-1] < 2**31 else indptr),
                       shape=(n, n), copy=False)
     if canonical:
-        A.has_canonical_format = True
+        A.has_sorted_indices = False
     else:
         A.sum_duplicates()
     return A
@@ -67,6 +68,8 @@ def _build_hierarchy(A, amg):
     import pyamg
     if amg not in ("sa", "rs"):
         raise ValueError(f"amg {amg!r} not in ('sa', 'rs')")
+    if not A.has_sorted_indices:
+        A = A.sorted_indices()     # pyamg sorts in place; the step's pattern is shared
     state = np.random.get_state()
     np.random.seed(20261214)
     try:

@@ -384,13 +384,18 @@ def _weighted_gradient_nd(ptr, col, x_all, Fij, f_all, vol_all, a_all, n, Linv, 
 @njit(parallel=True, cache=True)
 def _laplacian_pattern(ptr, col, src_all, n):
     """Sparsity pattern of the folded Laplacian: row i holds i and the sources of its
-    neighbours, sorted, without duplicates. Returns (indices, indptr, pos, dpos): entry k
-    of the neighbour list adds into data[pos[k]], the diagonal into data[dpos[i]].
+    neighbours without duplicates. Returns (indices, indptr, pos, dpos): entry k of the
+    neighbour list adds into data[pos[k]], the diagonal into data[dpos[i]].
 
-    Each row's (source << 16 | slot) keys are insertion-sorted in a scratch buffer of
-    its chunk of rows (one allocation per chunk, not per row)."""
+    A row whose neighbours are all fluid particles has no duplicate to fold: it is
+    i followed by its neighbours in the neighbour list's order (not sorted). A row
+    with a ghost neighbour is folded: its (source << 16 | slot) keys are insertion-
+    sorted in a scratch buffer of its chunk of rows and merged, so it comes sorted. The
+    matrix rows are then not all sorted (building and sorting every row took 7.3 ms of
+    the 58k ``ehd_drop`` step; without the sort for the fluid rows 2 ms)."""
     nnz = ptr[n]
     rowlen = np.empty(n, dtype=np.int64)
+    ghostrow = np.zeros(n, dtype=np.bool_)
     tcol = np.empty(nnz + n, dtype=np.int32)     # unique columns of row i at ptr[i] + i
     loc = np.empty(nnz + n, dtype=np.int32)      # slot -> index among the unique columns
     maxlen = 0
@@ -402,8 +407,15 @@ def _laplacian_pattern(ptr, col, src_all, n):
     for ch in prange(nchunk):
         keys = np.empty(maxlen, dtype=np.int64)
         for i in range(ch * n // nchunk, (ch + 1) * n // nchunk):
-            base = ptr[i] + i
             m = ptr[i + 1] - ptr[i] + 1
+            g = False
+            for k in range(ptr[i], ptr[i + 1]):
+                g |= col[k] >= n
+            if not g:
+                rowlen[i] = m
+                continue
+            ghostrow[i] = True
+            base = ptr[i] + i
             keys[0] = i << 16
             for k in range(ptr[i], ptr[i + 1]):
                 keys[1 + k - ptr[i]] = (np.int64(src_all[col[k]]) << 16) | (1 + k - ptr[i])
@@ -427,18 +439,27 @@ def _laplacian_pattern(ptr, col, src_all, n):
     indptr = np.zeros(n + 1, dtype=np.int64)
     for i in range(n):
         indptr[i + 1] = indptr[i] + rowlen[i]
+    if indptr[n] >= 2**31:
+        raise ValueError("more than 2^31 matrix entries")
     indices = np.empty(indptr[n], dtype=np.int32)
-    if indptr[n] >= 2**32:
-        raise ValueError("more than 2^32 matrix entries")
     pos = np.empty(nnz, dtype=np.uint32)
     dpos = np.empty(n, dtype=np.int64)
     for i in prange(n):
+        start = indptr[i]
+        if not ghostrow[i]:
+            indices[start] = i
+            dpos[i] = start
+            for k in range(ptr[i], ptr[i + 1]):
+                t = start + 1 + k - ptr[i]
+                indices[t] = col[k]
+                pos[k] = t
+            continue
         base = ptr[i] + i
         for a in range(rowlen[i]):
-            indices[indptr[i] + a] = tcol[base + a]
-        dpos[i] = indptr[i] + loc[base]
+            indices[start + a] = tcol[base + a]
+        dpos[i] = start + loc[base]
         for k in range(ptr[i], ptr[i + 1]):
-            pos[k] = indptr[i] + loc[base + 1 + k - ptr[i]]
+            pos[k] = start + loc[base + 1 + k - ptr[i]]
     return indices, indptr, pos, dpos
 
 
@@ -471,9 +492,10 @@ def assemble_laplacian(ptr, col, Fij, vol_all, a_all, src_all, sign_all, offset_
 
     A ghost value is ``sign * f_src + offset``: its weight goes into its source's column
     with that sign, and the constant part into ``rhs_extra`` (SPEC 3-4). The system
-    L(f) = g becomes ``A f = -(V g) - rhs_extra``. Rows are sorted by column with
-    duplicate columns (a ghost whose source is also a neighbour, or the row itself)
-    summed, so the CSR arrays are canonical and scipy need not sort them.
+    L(f) = g becomes ``A f = -(V g) - rhs_extra``. Duplicate columns (a ghost whose source
+    is also a neighbour, or the row itself) are summed; the rows are not all sorted
+    (:func:`_laplacian_pattern`). ``indices`` and ``indptr`` are shared by every matrix
+    of the step and read-only, so nothing can sort one matrix in place under another.
 
     The pattern depends only on the neighbour list and the ghosts' sources; with a
     ``cache`` dict (the neighbour list's ``patterns``) it is built once per step and
@@ -488,6 +510,8 @@ def assemble_laplacian(ptr, col, Fij, vol_all, a_all, src_all, sign_all, offset_
             pat = hit[2]
     if pat is None:
         pat = _laplacian_pattern(ptr, col, src_all, n)
+        for arr in pat[:2]:
+            arr.flags.writeable = False
         if cache is not None:
             cache["laplacian"] = (src_all, ptr, pat)
     indices, indptr, pos, dpos = pat

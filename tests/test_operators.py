@@ -109,7 +109,7 @@ def test_ppe_matrix_symmetric_with_mirror_ghosts():
         data, ind, ptr, extra = ops.assemble_laplacian(nl.ptr, nl.col, nl.Fij, vol_all,
                                                        a_all, g.src_all, sign_all, off_all, n)
         A = csr_from_arrays(data, ind, ptr, n)
-        assert abs(A - A.T).max() <= 1e-12 * abs(A).max()
+        assert abs(A - A.T).max() <= 1e-12 * np.abs(A.data).max()
         f = np.random.default_rng(0).random(n)
         # A f + extra equals -V L(f) computed from explicit ghost values
         f_all = g.extend(f, sign, off)[:, None]
@@ -120,8 +120,9 @@ def test_ppe_matrix_symmetric_with_mirror_ghosts():
 
 def test_laplacian_pattern_matches_coo_reference():
     """The shared-pattern assembly equals a scipy COO sum (duplicates from ghosts that
-    share a source, and from ghosts whose source is a neighbour), rows sorted, and the
-    cached pattern gives the same matrix for other coefficients."""
+    share a source, and from ghosts whose source is a neighbour), no duplicate column in
+    a row, rows with a ghost neighbour sorted, and the cached pattern gives the same
+    matrix for other coefficients; the shared pattern is read-only."""
     import scipy.sparse as sp
     from sphehd.neighbors import build_neighbors
     rng = np.random.default_rng(3)
@@ -148,5 +149,12 @@ def test_laplacian_pattern_matches_coo_reference():
         np.testing.assert_allclose(extra, np.bincount(rows, w * off[j], minlength=n),
                                    rtol=1e-13, atol=1e-20)
         assert A.nnz == R.nnz
-        assert all(np.all(np.diff(ind[ptr[i]:ptr[i + 1]]) > 0) for i in range(n))
+        assert all(np.unique(ind[ptr[i]:ptr[i + 1]]).size == ptr[i + 1] - ptr[i]
+                   for i in range(n))
+        ghost_rows = np.unique(rows[j >= n])
+        assert ghost_rows.size > 0
+        assert all(np.all(np.diff(ind[ptr[i]:ptr[i + 1]]) > 0) for i in ghost_rows)
     assert "laplacian" in nl.patterns
+    from sphehd.linalg import csr_from_arrays
+    with pytest.raises(ValueError):
+        csr_from_arrays(data, ind, ptr, n).sort_indices()
