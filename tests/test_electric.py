@@ -195,3 +195,23 @@ def test_ehd_couette_short_run():
     assert 0.0 < m["D_end"] < 0.1
     assert 20.0 < m["tilt_end"] < 60.0
     assert abs(m["area_drift"]) < 2e-3
+
+
+def test_D_before_drift_stops_at_the_drift_limit():
+    """D_before_drift averages D over the last T2 before the centroid drifts half a
+    radius (the wall-contact part after it is left out); NaN t_drift without drift."""
+    from types import SimpleNamespace
+
+    from sphehd.cases.ehd_drop import DRIFT_LIMIT, _before_drift
+    t = np.linspace(0.0, 300.0, 3001)
+    cx = 2.0 - 0.5 * 1e-3 * np.exp(t / 30.0)          # drifts half a radius at ~207 s
+    D = np.where(cx > 2.0 - DRIFT_LIMIT * 0.5, -0.2, 0.3)
+    sim = SimpleNamespace(center=(2.0, 2.0), params=SimpleNamespace(R_drop=0.5), T2=23.0)
+    s = {"t": t, "D": D, "centroid_x": cx, "centroid_y": np.full_like(t, 2.0)}
+    got = _before_drift(sim, s)
+    t_expect = 30.0 * np.log(DRIFT_LIMIT * 0.5 / (0.5 * 1e-3))
+    assert abs(got["t_drift"] - t_expect) < 0.2
+    assert abs(got["D_before_drift"] + 0.2) < 1e-12
+    s["centroid_x"] = np.full_like(t, 2.0)
+    got = _before_drift(sim, s)
+    assert np.isnan(got["t_drift"]) and abs(got["D_before_drift"] - 0.3) < 1e-12

@@ -26,7 +26,9 @@ Metrics: ``D`` (mean over the last T2 of the C = 0.5 contour extents, SPEC 7; si
 velocity at 45 degrees from the field: the coefficient c of a least-squares fit
 u_theta = c sin 2 theta over the particles within dx of r = a), ``u_theta_45_theory``
 (= -U of SPEC V4), ``circulation`` ("equator_to_pole" when c < 0),
-``oscillation_period`` (mean time between maxima of D; reference T2). ``E0 = 0`` with an
+``oscillation_period`` (mean time between maxima of D; reference T2), ``t_drift`` and
+``D_before_drift`` (the mean of D over the last T2 before the centroid first drifts
+half a radius: the R < S drops drift sideways, SPEC V3). ``E0 = 0`` with an
 initial deformation ``D0`` (area-preserving ellipse) is the free capillary oscillation. The series D(t),
 D_moments(t), centroid and u_theta_45(t) go to series.csv.
 
@@ -280,6 +282,29 @@ def _periods(sim):
     return s, last, prev
 
 
+DRIFT_LIMIT = 0.5    # centroid drift (in drop radii) after which D is taken as disturbed
+
+
+def _before_drift(sim, s) -> dict:
+    """D averaged over the last T2 before the centroid first drifts DRIFT_LIMIT radii.
+
+    The R < S drops (SD4, SD5) carry a growing symmetry-breaking sideways drift (SPEC
+    V3; Basilisk's harmonic-mean SD5 run drifts too). Once the drop has drifted a
+    radius or two it meets a wall and the final-period D measures the wall contact,
+    not the drop. ``t_drift`` is the first time the drift exceeds the limit (NaN if it
+    never does; ``D_before_drift`` is then the final-period mean, like ``D``)."""
+    t = s["t"]
+    drift = np.hypot(s["centroid_x"] - sim.center[0], s["centroid_y"] - sim.center[1]) \
+        / sim.params.R_drop
+    over = np.nonzero(drift > DRIFT_LIMIT)[0]
+    t_d = float(t[over[0]]) if over.size else np.nan
+    t_end = t_d if over.size else float(t[-1])
+    sel = (t > t_end - sim.T2) & ((t < t_end) if over.size else (t <= t_end))
+    if not sel.any():
+        return {"t_drift": t_d, "D_before_drift": np.nan}
+    return {"t_drift": t_d, "D_before_drift": float(np.mean(s["D"][sel]))}
+
+
 def steady_test(sim) -> bool:
     """SPEC V3's steady-state test, evaluated on the recorded D series."""
     p = sim.params
@@ -348,6 +373,7 @@ def measure(sim) -> dict:
            "oscillation_period": oscillation_period(s["t"], s["D"]),
            "max_speed": float(s["max_speed"][-1])}
     out["circulation"] = "equator_to_pole" if out["u_theta_45"] < 0 else "pole_to_equator"
+    out.update(_before_drift(sim, s))
     if ref.get("D_basilisk"):
         out["D_rel_error"] = D / ref["D_basilisk"] - 1.0
     out["steady"] = sim.t_steady is not None
