@@ -68,8 +68,11 @@ def _build_hierarchy(A, amg):
     import pyamg
     if amg not in ("sa", "rs"):
         raise ValueError(f"amg {amg!r} not in ('sa', 'rs')")
-    if not A.has_sorted_indices:
-        A = A.sorted_indices()     # pyamg sorts in place; the step's pattern is shared
+    if amg == "sa" and not A.has_sorted_indices:
+        # smoothed aggregation sorts A in place (the step's pattern is shared and
+        # read-only); Ruge-Stuben takes the rows unsorted (same hierarchy, no copy:
+        # the copy was a third of the set-up's memory peak at 1M particles)
+        A = A.sorted_indices()
     state = np.random.get_state()
     np.random.seed(20261214)
     try:
