@@ -367,6 +367,62 @@ class ParallelVCycle:
         self.shape = (n, n)
         self.dtype = np.dtype(np.float64)
 
+    def arrays(self) -> dict:
+        """The cycle's arrays by name (for checkpoints): a restart loads the very same
+        hierarchy instead of rebuilding it (pyamg's result depends on the order of the
+        entries in a row, which the matrix it was built from had and the saved finest
+        level, in the smoother's layout, has not)."""
+        out = {"nlev": np.array(len(self.A)), "nb": np.array(self.nb), "coarse": self.coarse}
+        for lvl, a in enumerate(self.A):
+            out[f"A{lvl}_indptr"], out[f"A{lvl}_indices"], out[f"A{lvl}_data"] = \
+                a.indptr, a.indices, a.data
+            out[f"A{lvl}_n"] = np.array(a.shape[0])
+            if lvl < len(self.A) - 1:
+                out[f"A{lvl}_split"], out[f"A{lvl}_mid"] = a.split, a.mid
+                out[f"dinv{lvl}"] = self.dinv[lvl]
+                for name, m in (("P", self.P[lvl]), ("R", self.R[lvl])):
+                    out[f"{name}{lvl}_indptr"], out[f"{name}{lvl}_indices"], \
+                        out[f"{name}{lvl}_data"] = m.indptr, m.indices, m.data
+                    out[f"{name}{lvl}_shape"] = np.array(m.shape)
+        return out
+
+    @classmethod
+    def from_arrays(cls, st: dict) -> "ParallelVCycle":
+        """The cycle saved by :meth:`arrays`."""
+        self = cls.__new__(cls)
+        nlev = int(st["nlev"])
+        self.nb = [int(v) for v in np.asarray(st["nb"])]
+        self.coarse = np.asarray(st["coarse"])
+
+        def csr(prefix, shape):
+            m = _Csr.__new__(_Csr)
+            m.indptr = np.asarray(st[prefix + "_indptr"])
+            m.indices = np.asarray(st[prefix + "_indices"])
+            m.data = np.asarray(st[prefix + "_data"])
+            m.shape = shape
+            m.split = m.mid = None
+            return m
+
+        self.A, self.P, self.R, self.dinv = [], [], [], []
+        for lvl in range(nlev):
+            k = int(st[f"A{lvl}_n"])
+            a = csr(f"A{lvl}", (k, k))
+            if lvl < nlev - 1:
+                a.split, a.mid = np.asarray(st[f"A{lvl}_split"]), np.asarray(st[f"A{lvl}_mid"])
+                self.dinv.append(np.asarray(st[f"dinv{lvl}"]))
+                for name, lst in (("P", self.P), ("R", self.R)):
+                    lst.append(csr(f"{name}{lvl}",
+                                   tuple(int(v) for v in np.asarray(st[f"{name}{lvl}_shape"]))))
+            self.A.append(a)
+        self.x = [np.zeros(a.shape[0]) for a in self.A]
+        self.b = [np.zeros(a.shape[0]) for a in self.A]
+        self.r = [np.zeros(a.shape[0]) for a in self.A]
+        self.xold = [np.zeros(a.shape[0]) for a in self.A]
+        n = self.A[0].shape[0]
+        self.shape = (n, n)
+        self.dtype = np.dtype(np.float64)
+        return self
+
     def level0_matrix(self):
         """The finest level as a SciPy CSR matrix over the cycle's own arrays (rows in
         the smoother's order, so its indices are not sorted): the solver keeps this one

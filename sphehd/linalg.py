@@ -125,9 +125,10 @@ class LinearSolver:
     def state(self) -> dict:
         st = {"age": self.age, "base_iters": -1 if self.base_iters is None else self.base_iters,
               "last_iters": self.last_iters, "excess": self.excess}
-        if self.A_built is not None:
-            st.update(A_data=self.A_built.data, A_indices=self.A_built.indices,
-                      A_indptr=self.A_built.indptr, A_n=self.A_built.shape[0])
+        if self._M is not None:
+            # the hierarchy itself: rebuilding it from the saved finest level would not
+            # give the same one (see amg.ParallelVCycle.arrays)
+            st.update({"amg_" + k: v for k, v in self._M.arrays().items()})
         if self.x_prev is not None:
             st["x_prev"] = self.x_prev
         if self.x_prev2 is not None:
@@ -140,11 +141,14 @@ class LinearSolver:
         self.base_iters = None if b < 0 else b
         self.last_iters = int(st["last_iters"])
         self.excess = int(st.get("excess", 0))
-        if "A_data" in st:
+        if "amg_nlev" in st:
+            self._M = ParallelVCycle.from_arrays({k[4:]: v for k, v in st.items()
+                                                  if k.startswith("amg_")})
+            self.A_built = self._M.level0_matrix()
+        elif "A_data" in st:          # checkpoints of earlier versions
             n = int(st["A_n"])
             A = sp.csr_matrix((st["A_data"], st["A_indices"], st["A_indptr"]), shape=(n, n))
             A.has_sorted_indices = False
-            A.sort_indices()     # saved in the smoother's row order (amg.ParallelVCycle)
             self._M = ParallelVCycle(_build_hierarchy(A, self.amg))
             self.A_built = self._M.level0_matrix()
         self.x_prev = st.get("x_prev")

@@ -170,3 +170,23 @@ def test_singular_neumann_system_converges_with_cg():
     r = (b - b.mean()) - A @ x
     assert np.linalg.norm(r) <= 1e-9 * np.linalg.norm(b - b.mean())
     assert info.iterations < 30
+
+
+def test_vcycle_arrays_round_trip_bitwise():
+    """A hierarchy saved with ParallelVCycle.arrays (the checkpoint) and loaded with
+    from_arrays applies bitwise the same cycle; the solver state carries it."""
+    from sphehd.amg import ParallelVCycle
+    A = poisson2d(40)
+    s = LinearSolver("test", method="cg", amg="rs", rtol=1e-8)
+    s.solve(A, np.ones(A.shape[0]))
+    st = s.state()
+    s2 = LinearSolver("test", method="cg", amg="rs", rtol=1e-8)
+    s2.set_state(st)
+    v = np.random.default_rng(6).random(A.shape[0])
+    assert np.array_equal(s._M @ v, s2._M @ v)
+    M3 = ParallelVCycle.from_arrays(s._M.arrays())
+    assert np.array_equal(s._M @ v, M3 @ v)
+    b = A @ v
+    x1, i1 = s.solve(A, b)
+    x2, i2 = s2.solve(A, b)
+    assert np.array_equal(x1, x2) and i1.iterations == i2.iterations and not i2.rebuilt
