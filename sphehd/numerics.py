@@ -38,10 +38,16 @@ class Numerics:
     density_relax: float = param(0.2, low=0.0, high=1.0,
                                  doc="weight of the density-invariant PPE source "
                                      "(rho0 - rho)/(rho0 dt^2) added to div v*/dt")
-    void_relax: float = param(0.0, low=0.0, high=1.0,
+    # A safety net in every case: with a 50 % dead band the per-particle term is idle in
+    # a regular flow (Taylor-Green at 50, the most disordered case, has density errors
+    # within +/-20 %; with a 25 % band its decay error went from 1.52 to 2.39 %) and
+    # acts only on clusters and voids. Hysing TC1 at 80 without it ended at t = 2.96:
+    # a cluster at 2.5 times the density in a bottom corner moving at 8 m/s, one
+    # particle through the wall; with it the run reaches t = 3 with the same metrics.
+    void_relax: float = param(0.2, low=0.0, high=1.0,
                               doc="weight of the per-particle density-invariant source for "
                                   "errors beyond void_threshold")
-    void_threshold: float = param(0.05, low=0.0, high=1.0, doc="dead band of void_relax")
+    void_threshold: float = param(0.5, low=0.0, high=1.0, doc="dead band of void_relax")
     interface_shift_band: str = param("contact", choices=("reliable", "contact"),
                                       doc="where shifting is made tangential (shifting.py)")
     interface_contact: float = param(1.5, low=0.5, high=6.0,

@@ -158,3 +158,20 @@ def test_laplacian_pattern_matches_coo_reference():
     from sphehd.linalg import csr_from_arrays
     with pytest.raises(ValueError):
         csr_from_arrays(data, ind, ptr, n).sort_indices()
+
+
+def test_void_density_error_is_idle_inside_its_dead_band():
+    """The default per-particle density term (numerics void_relax / void_threshold) acts
+    only beyond its dead band: zero for the +/-20 % fluctuations of a disordered flow,
+    sign(e)(|e| - band) for a cluster at 2.5 times the density or a half-empty void."""
+    from types import SimpleNamespace
+
+    from sphehd.numerics import Numerics
+    from sphehd.physics.pressure import void_density_error
+    band = Numerics().void_threshold
+    assert band == 0.5 and Numerics().void_relax > 0
+    rho = np.array([800.0, 1000.0, 1200.0, 2500.0, 400.0])
+    model = SimpleNamespace(particles=SimpleNamespace(n=5, rho=rho, phase=np.zeros(5, int)),
+                            rho_bar0={0: 1000.0})
+    e = void_density_error(model, band)
+    np.testing.assert_allclose(e, [0.0, 0.0, 0.0, -(1.5 - band), 0.6 - band])
