@@ -23,6 +23,13 @@ schedule (bitwise reproducible restarts). With R = P^T, the forward/backward pai
 the cycle a symmetric operator, so CG may use it; the smoother converges in the A-norm
 because D minus the off-block couplings stays diagonally dominant for the SPH Laplacians
 the code assembles.
+
+Coarsest level: a dense pseudo-inverse with singular values below ``COARSE_RCOND`` times
+the largest cut. For a singular system (the all-Neumann PPE) the coarse matrix has one
+near-zero eigenvalue whose inverse (7e18 on the 14k ehd_drop PPE with NumPy's default
+cut) multiplied every constant component of the residual; CG tolerated it in double
+precision, but it made any perturbation of the cycle (a float32 preconditioner, tried)
+diverge.
 """
 from __future__ import annotations
 
@@ -31,7 +38,7 @@ import scipy.sparse as sp
 from numba import njit, prange
 
 N_BLOCKS = 16     # fixed, so results are independent of the number of threads
-COARSE_RCOND = 1e-10   # see ParallelVCycle
+COARSE_RCOND = 1e-10   # coarsest level: pseudo-inverse cut (module docstring)
 SERIAL_ROWS = 2048     # levels up to this size run their part of the cycle on one thread
 
 
@@ -113,7 +120,7 @@ def _forward_gs_from_zero(indptr, indices, data, mid, dinv, x, b, nb):
 
 
 @njit(cache=True)
-def _down_serial(indptr, indices, data, split, mid, dinv, nb, x, b, xold, r, rp, ri, rd, bc):
+def _down_serial(indptr, indices, data, mid, dinv, nb, x, b, r, rp, ri, rd, bc):
     """The part of a V-cycle level before the coarse correction, on one thread, in one
     call: the same operations in the same order as the parallel kernels (so the same
     result). Small levels pay mostly the parallel launch of six kernels otherwise."""
@@ -442,9 +449,8 @@ class ParallelVCycle:
             return
         A, R, P = self.A[lvl], self.R[lvl], self.P[lvl]
         if A.shape[0] <= SERIAL_ROWS:
-            _down_serial(A.indptr, A.indices, A.data, A.split, A.mid, self.dinv[lvl], self.nb[lvl],
-                         x, b, self.xold[lvl], self.r[lvl], R.indptr, R.indices, R.data,
-                         self.b[lvl + 1])
+            _down_serial(A.indptr, A.indices, A.data, A.mid, self.dinv[lvl], self.nb[lvl],
+                         x, b, self.r[lvl], R.indptr, R.indices, R.data, self.b[lvl + 1])
             self._cycle(lvl + 1)
             _up_serial(A.indptr, A.indices, A.data, A.split, self.dinv[lvl], self.nb[lvl],
                        x, b, self.xold[lvl], P.indptr, P.indices, P.data, self.x[lvl + 1])
