@@ -98,3 +98,44 @@ def test_ghost_walk_replay_gives_the_maps_of_a_fresh_walk():
         for u, v, w in zip(a, b, c):
             np.testing.assert_array_equal(u, v)
             np.testing.assert_array_equal(u, w)
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_fill_pair_factor_density_and_shift_sums(dim):
+    """What the fill pass computes besides the columns, in 2D and 3D: F_ij = (dW/dr)/r,
+    the density sum w0 + sum_j W_ij and the Xu sum sum_j x_ij / r_ij^3."""
+    from sphehd.kernels import dwdr, w
+    rng = np.random.default_rng(11)
+    x = rng.random((1200 if dim == 2 else 2000, dim))
+    h = 0.04 if dim == 2 else 0.07
+    w0 = float(w(0.0, h, dim))
+    nl = build_neighbors(x, x.shape[0], h, WENDLAND_C2, w0=w0, shift_sums=True)
+    rows = np.repeat(np.arange(nl.n), np.diff(nl.ptr))
+    d = x[rows] - x[nl.col.astype(np.int64)]
+    r = np.linalg.norm(d, axis=1)
+    np.testing.assert_allclose(nl.Fij, dwdr(r, h, dim) / r, rtol=1e-10)
+    np.testing.assert_allclose(nl.sumw, w0 + np.bincount(rows, w(r, h, dim), minlength=nl.n),
+                               rtol=1e-12)
+    xu = np.stack([np.bincount(rows, d[:, a] / r**3, minlength=nl.n) for a in range(dim)], 1)
+    np.testing.assert_allclose(nl.xu, xu, rtol=1e-9, atol=1e-9 * np.abs(xu).max())
+
+
+def test_corrected_gradient_and_divergence_exact_for_linear_fields_in_3d():
+    """The n-dimensional operator paths (no 3D case uses them yet): the corrected
+    gradient and divergence of a linear field are exact away from the cloud's edge."""
+    from sphehd import operators as ops
+    from sphehd.kernels import w
+    x = lattice([0] * 3, [1] * 3, 1 / 12)
+    x = x + np.random.default_rng(12).uniform(-0.1, 0.1, x.shape) / 12
+    h = 1.5 / 12
+    nl = build_neighbors(x, x.shape[0], h, WENDLAND_C2, w0=float(w(0.0, h, 3)))
+    vol = 1.0 / nl.sumw
+    Linv = ops.correction_matrices(nl.ptr, nl.col, nl.x_all, nl.Fij, vol, nl.n)
+    g = np.array([0.3, -1.2, 2.0])
+    f = x @ g
+    inner = np.all((x > 3 * h) & (x < 1 - 3 * h), axis=1)
+    gr = ops.gradient(nl.ptr, nl.col, nl.x_all, nl.Fij, f, vol, nl.n, Linv, True)
+    np.testing.assert_allclose(gr[inner], np.broadcast_to(g, gr[inner].shape), atol=1e-10)
+    v = np.stack([f, 2 * f, -f], axis=1)
+    div = ops.divergence(nl.ptr, nl.col, nl.x_all, nl.Fij, v, vol, nl.n, Linv, True)
+    np.testing.assert_allclose(div[inner], g[0] + 2 * g[1] - g[2], atol=1e-9)
