@@ -212,6 +212,14 @@ def _split_rows(indptr, indices, data, nb, out_indices, out_data, split, dinv, m
     return ok.all()
 
 
+@njit(cache=True, inline="always")
+def _sum_blocks(part):
+    t = 0.0
+    for blk in range(N_BLOCKS):
+        t += part[blk]
+    return t
+
+
 @njit(parallel=True, cache=True)
 def _dot(a, b):
     """a . b summed over N_BLOCKS fixed blocks, then the blocks in order: the same
@@ -223,19 +231,13 @@ def _dot(a, b):
         for i in range(blk * n // N_BLOCKS, (blk + 1) * n // N_BLOCKS):
             s += a[i] * b[i]
         part[blk] = s
-    t = 0.0
-    for blk in range(N_BLOCKS):
-        t += part[blk]
-    return t
+    return _sum_blocks(part)
 
 
 @njit(parallel=True, cache=True)
 def _residual_vec(indptr, indices, data, x, b, out):
     for i in prange(out.shape[0]):
-        s = 0.0
-        for k in range(indptr[i], indptr[i + 1]):
-            s += data[k] * x[indices[k]]
-        out[i] = b[i] - s
+        out[i] = b[i] - _row_dot(indptr, indices, data, x, i)
 
 
 @njit(parallel=True, cache=True)
@@ -250,10 +252,7 @@ def _cg_update(x, r, p, q, alpha):
             r[i] -= alpha * q[i]
             s += r[i] * r[i]
         part[blk] = s
-    t = 0.0
-    for blk in range(N_BLOCKS):
-        t += part[blk]
-    return t
+    return _sum_blocks(part)
 
 
 @njit(parallel=True, cache=True)

@@ -82,17 +82,8 @@ def kernel_F(kind, r, h, dim):
     """F(r) = (dW/dr) / r (<= 0), the pair factor of every gradient and Laplacian sum
     (grad_i W_ij = F_ij x_ij). For Wendland C2 and the inner cubic branch it is written
     without the division, so it is finite at r = 0 (coincident points)."""
-    q = r / h
-    if q >= 2.0:
-        return 0.0
-    c = _norm(kind, dim) / h ** (dim + 2)
-    if kind == WENDLAND_C2:
-        t = 1.0 - 0.5 * q
-        return c * (-5.0) * t * t * t
-    if q < 1.0:
-        return c * (-3.0 + 2.25 * q)
-    t = 2.0 - q
-    return c * (-0.75) * t * t / q
+    inv_h, _, cf = kernel_consts(kind, h, dim)
+    return F_of_q(kind, r * inv_h, cf)
 
 
 @njit(cache=True, inline="always")
