@@ -183,9 +183,9 @@ def solve(A, b, x0=None, rtol=None, method=None, amg=None, nullspace_constant=Fa
     V |v|/(h dt)); residuals below 1e-10 b_scale count as converged, so a right-hand side
     that is round-off (an exactly divergence-free start) does not chase noise.
 
-    When the hierarchy is (re)built, the solver keeps ``A`` itself, not a copy, as the
-    matrix it was built from (the cycle works on its arrays): do not modify ``A`` in
-    place after passing it; assemble a new matrix instead.
+    When the hierarchy is (re)built, pyamg works on ``A`` itself (Ruge-Stuben takes its
+    rows unsorted) and the cycle keeps its own copy of the finest level in the
+    smoother's row layout (``A_built``); ``A`` may be freed after the step.
     """
     if solver is None:
         solver = LinearSolver(name, method=method or "bicgstab", amg=amg or "sa",
@@ -197,9 +197,8 @@ def solve(A, b, x0=None, rtol=None, method=None, amg=None, nullspace_constant=Fa
     rebuilt = False
     t0 = time.perf_counter()
     if solver._needs_rebuild(A):
-        # The old hierarchy goes first, and the new one shares A's arrays (A is a fresh
-        # matrix of this step that nothing modifies later): at 1M particles the copies
-        # made the AMG set-up the memory peak of the step.
+        # The old hierarchy goes first, and pyamg gets A without a copy: at 1M particles
+        # the copies made the AMG set-up the memory peak of the step.
         solver._M = None
         solver.A_built = A
         try:
