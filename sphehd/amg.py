@@ -365,6 +365,10 @@ class ParallelVCycle:
         self.P = [_Csr(lv.P, dtype) for lv in levels[:-1]]
         self.R = [_Csr(lv.R, dtype) for lv in levels[:-1]]
         self.coarse = np.linalg.pinv(levels[-1].A.toarray(), rcond=COARSE_RCOND, hermitian=True)
+        self._work_vectors()
+
+    def _work_vectors(self):
+        """Per-level vectors of the cycle and the operator's shape (after self.A is set)."""
         self.x = [np.zeros(a.shape[0]) for a in self.A]
         self.b = [np.zeros(a.shape[0]) for a in self.A]
         self.r = [np.zeros(a.shape[0]) for a in self.A]
@@ -420,13 +424,7 @@ class ParallelVCycle:
                     lst.append(csr(f"{name}{lvl}",
                                    tuple(int(v) for v in np.asarray(st[f"{name}{lvl}_shape"]))))
             self.A.append(a)
-        self.x = [np.zeros(a.shape[0]) for a in self.A]
-        self.b = [np.zeros(a.shape[0]) for a in self.A]
-        self.r = [np.zeros(a.shape[0]) for a in self.A]
-        self.xold = [np.zeros(a.shape[0]) for a in self.A]
-        n = self.A[0].shape[0]
-        self.shape = (n, n)
-        self.dtype = np.dtype(np.float64)
+        self._work_vectors()
         return self
 
     def level0_matrix(self):

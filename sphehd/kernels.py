@@ -48,33 +48,14 @@ def _norm(kind, dim):
 @njit(cache=True, inline="always")
 def kernel_w(kind, r, h, dim):
     """Kernel value W(r, h) in ``dim`` dimensions."""
-    q = r / h
-    if q >= 2.0:
-        return 0.0
-    c = _norm(kind, dim) / h**dim
-    if kind == WENDLAND_C2:
-        t = 1.0 - 0.5 * q
-        return c * t * t * t * t * (1.0 + 2.0 * q)
-    if q < 1.0:
-        return c * (1.0 - 1.5 * q * q + 0.75 * q * q * q)
-    t = 2.0 - q
-    return c * 0.25 * t * t * t
+    inv_h, cw, _ = kernel_consts(kind, h, dim)
+    return w_of_q(kind, r * inv_h, cw)
 
 
 @njit(cache=True, inline="always")
 def kernel_dwdr(kind, r, h, dim):
-    """Radial derivative dW/dr (<= 0) in ``dim`` dimensions."""
-    q = r / h
-    if q >= 2.0:
-        return 0.0
-    c = _norm(kind, dim) / h ** (dim + 1)
-    if kind == WENDLAND_C2:
-        t = 1.0 - 0.5 * q
-        return c * (-5.0 * q) * t * t * t
-    if q < 1.0:
-        return c * (-3.0 * q + 2.25 * q * q)
-    t = 2.0 - q
-    return c * (-0.75) * t * t
+    """Radial derivative dW/dr (<= 0) in ``dim`` dimensions: r F(r)."""
+    return r * kernel_F(kind, r, h, dim)
 
 
 @njit(cache=True, inline="always")

@@ -566,23 +566,21 @@ def xu_shift_sum(ptr, col, x_all, n):
     return out
 
 
-@njit(parallel=True, cache=True)
 def max_norm(v):
     """max_i |v_i| of an (n, dim) array (0 for n = 0); NaN if any entry is NaN."""
-    n, dim = v.shape
-    m = np.zeros(n)
-    for i in prange(n):
-        s = 0.0
-        for a in range(dim):
-            s += v[i, a] * v[i, a]
-        m[i] = s
+    return _nan_max(row_norm(v))
+
+
+@njit(cache=True)
+def _nan_max(m):
+    """max of a non-negative 1D array (0 if empty); NaN as soon as one entry is NaN."""
     best = 0.0
-    for i in range(n):
+    for i in range(m.shape[0]):
         if not (m[i] <= best):      # also catches NaN
             best = m[i]
             if best != best:
                 return best
-    return np.sqrt(best)
+    return best
 
 
 @njit(parallel=True, cache=True)
