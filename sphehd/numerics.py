@@ -68,6 +68,10 @@ class Numerics:
                                               "viscous_form = 'hu_adams'")
     heat_implicit: bool = param(False, doc="backward-Euler heat conduction (no thermal "
                                            "time-step bound; physics/heat.py)")
+    wall_projection: str = param("adjoint", choices=("adjoint", "consistent"),
+                                 doc="Neumann-pressure walls: reflected source velocity and "
+                                     "hydrostatic pressure ghosts, or the projection-"
+                                     "consistent ghost pressure (physics/pressure.py)")
     grad_correction: bool = param(True, doc="Bonet-Lok correction of the pressure gradient "
                                             "and of the PPE source divergence")
 

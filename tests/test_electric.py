@@ -162,16 +162,17 @@ def test_ehd_drop_short_run_deforms_the_right_way():
 
 @pytest.mark.slow
 def test_ehd_drop_sd5_80_runs_to_300_s():
-    # Issue 8 item 5. Measured (session 4, void_relax 0.2 declared by ehd_drop): status
-    # ok at t = 300 s, D = -0.2078 (Basilisk -0.219 +/- 4 %), centroid drift 2.07 a,
-    # area drift -0.023 %, 500 s on one thread. With 0.05 it failed at t = 245 s. Not in
-    # the fast subset: SD5 still fails at 40, 48 and 64 (t = 121, 83 and 199 s), so there
-    # is no small size that passes.
+    # Issue 8 item 5. Measured (session 6, wall_projection "adjoint"): status ok at t =
+    # 300 s (7,368 steps, 258 s on one thread), D_before_drift -0.2173 (Basilisk -0.219
+    # +/- 4 %: -0.8 %), t_drift 235 s, area drift +0.008 %. After t_drift the drop moves
+    # sideways toward a wall (SPEC V3), so the final-period D (-0.182) measures that.
+    # With session 5's walls this run failed at t = 232.8 s (a particle through the
+    # right wall next to a corner).
     res = run_case("ehd_drop", dict(preset="sd5", resolution=80, t_end=300.0),
                    write=False, quiet=True)
     assert res["status"] == "ok", res["reason"]
     m = res["metrics"]
-    assert abs(m["D"] / -0.219 - 1) < 0.15
+    assert abs(m["D_before_drift"] / -0.219 - 1) < 0.04
     assert abs(m["area_drift"]) < 0.005
 
 
@@ -215,3 +216,18 @@ def test_D_before_drift_stops_at_the_drift_limit():
     s["centroid_x"] = np.full_like(t, 2.0)
     got = _before_drift(sim, s)
     assert np.isnan(got["t_drift"]) and abs(got["D_before_drift"] - 0.3) < 1e-12
+
+
+def test_ehd_drop_sd5_40_runs_to_300_s():
+    # Issue 8 item 5, the CI-sized SD5 run. Measured (session 6): status ok at t = 300 s
+    # (2,605 steps, 40 s on one thread), area drift +0.13 %, D_before_drift -0.356 (5
+    # particles per radius: a stability test, not a validation; SD5 is validated at 80
+    # and 120). With session 5's walls it failed at t = 121 s (a particle through the top
+    # wall near a corner): the projection amplified the velocity of the particles next
+    # to each corner by 4 % per step (tests/test_wall_projection.py).
+    res = run_case("ehd_drop", dict(preset="sd5", resolution=40, t_end=300.0),
+                   write=False, quiet=True)
+    assert res["status"] == "ok", res["reason"]
+    m = res["metrics"]
+    assert abs(m["area_drift"]) < 0.005
+    assert m["D_before_drift"] < 0.0        # oblate, as SD5 must be

@@ -5,15 +5,26 @@ velocity-divergence source, discretised by the Laplacian-type operator of
 :mod:`sphehd.operators` with a = 1/rho and harmonic means (Hu & Adams 2006), rows scaled
 by V_i so that the matrix is symmetric. Ghosts fold into their sources (SPEC 3-4).
 
-Pressure ghosts: Dirichlet sides give p_g = 2 p_wall - p_s; Neumann sides carry the
-projection-consistent gradient dp/dn = rho n.(v*_s - v_wall)/dt, i.e.
-p_g = p_s + rho_s (n.(v*_s - v_wall)/dt) d_sg with d_sg the signed distance from source to
-ghost along the outward normal n (SPEC 3): under gravity this is the hydrostatic jump.
-The wall flux of v* enters through this condition only: in the PPE source the
-ghosts of v* mirror the wall-normal component as even (Neumann) and the tangential ones by
-the velocity rules, so that the flux is not counted twice (a uniform body force then gives
-a zero source and an exactly linear hydrostatic pressure), and the corrected velocity
-has n.v = n.v_wall at the particles next to the wall.
+Pressure ghosts: Dirichlet sides give p_g = 2 p_wall - p_s. On Neumann sides
+(``numerics.wall_projection``):
+
+- ``"adjoint"`` (default): p_g = p_s + rho_s (g.n) d_sg, the hydrostatic jump of the body
+  force g only (d_sg the signed distance from source to ghost along the outward normal
+  n), and in the PPE source the ghosts of v* - dt g are reflected (normal component odd,
+  tangential even) while the body part dt g stays even. The wall flux of v* then enters
+  through the source divergence, and the velocity ghosts of the source are the
+  reflection that makes the divergence the (negative) adjoint of the pressure gradient
+  with even pressure ghosts. Without that pairing the projection P = I - dt G L^-1 D/dt
+  is not symmetric and has eigenvalues above 1 at walls: 1.044 on the initial lattice of
+  a closed box, at the two particles next to each corner (1.058 at a particle 0.4 dx
+  from a side wall in SD5 at 64), i.e. a velocity that grows by 4-6 % per step whatever
+  dt, which ended SD5 below resolution 80 and Hysing TC1's corner cluster. With
+  ``"adjoint"`` the largest eigenvalue of the same box is 1.004, away from the walls.
+- ``"consistent"`` (sessions 1-5): the projection-consistent gradient of SPEC 3,
+  dp/dn = rho n.(v*_s - v_wall)/dt, i.e. p_g = p_s + rho_s (n.(v*_s - v_wall)/dt) d_sg,
+  with the wall-normal component of v* mirrored as even in the source (so that the flux
+  is not counted twice). Both give an exactly linear hydrostatic pressure under a
+  uniform body force.
 
 Pressure force (SPEC 5 step 6): v^(n+1) = v* - dt G(p; 1/rho), the Hu & Adams
 inter-particle form with density-weighted pressure in difference form
@@ -74,13 +85,26 @@ def void_density_error(model, threshold):
     return np.sign(e) * np.maximum(np.abs(e) - threshold, 0.0)
 
 
+def body_acceleration(model):
+    """Sum of the uniform body forces (gravity terms) of the model, shape (dim,)."""
+    g = np.zeros(model.dim)
+    for term in model.terms:
+        if getattr(term, "name", "") == "gravity":
+            g += term.g
+    return g
+
+
 def pressure_ghost_map(model, ctx, v_star, dt):
     """(sign, offset) of the pressure on each ghost for this step."""
     g = ctx.ghosts
     sign = np.ones(g.ng)
     offset = np.zeros(g.ng)
     rho_src = model.particles.rho[g.src]
-    vs = v_star[g.src]
+    adjoint = model.numerics.wall_projection == "adjoint"
+    if adjoint:
+        gb = body_acceleration(model)
+    else:
+        vs = v_star[g.src]
 
     def visit(mask, d, side, xw, xc):
         bc = model.bcs.pressure.get(side, ScalarBC())
@@ -88,13 +112,63 @@ def pressure_ghost_map(model, ctx, v_star, dt):
             sign[mask] *= -1.0
             offset[mask] = 2.0 * bc.wall_value(xw) - offset[mask]
             return
-        vbc = model.bcs.velocity.get(side, VelocityBC())
-        uw = float(vbc.wall_velocity[d]) if vbc.wall_velocity else 0.0
         out = -1.0 if side.endswith("-") else 1.0          # outward normal n = out * e_d
         dsg = 2.0 * np.abs(xc[:, d] - xw[:, d])
+        if adjoint:
+            offset[mask] += rho_src[mask] * out * gb[d] * dsg
+            return
+        vbc = model.bcs.velocity.get(side, VelocityBC())
+        uw = float(vbc.wall_velocity[d]) if vbc.wall_velocity else 0.0
         offset[mask] += rho_src[mask] * out * (vs[mask, d] - uw) / dt * dsg
 
     g.walk(model.particles.x[g.src], visit)
+    return sign, offset
+
+
+def source_velocity_map(model, ctx, dt):
+    """(sign, offset) of v* on the ghosts for the PPE source divergence.
+
+    ``wall_projection = "adjoint"``: across a Neumann-pressure wall the normal component is
+    odd about the wall velocity plus the body-force part (v_g,n = 2 (u_w,n + dt g_n) -
+    v_n, so that v* - dt g is reflected and dt g stays even) and the tangential ones are
+    even; across a Dirichlet-pressure wall the normal component is even and the tangential
+    ones follow the velocity rules, which is the reflection with the opposite sign, again
+    the adjoint pairing. ``"consistent"``: the normal component is even on every wall."""
+    g = ctx.ghosts
+    x = model.particles.x
+    if model.numerics.wall_projection != "adjoint":
+        return g.vector_map(x, model.bcs.velocity, normal_even=True)
+    dim = model.dim
+    gb = body_acceleration(model)
+    sign = np.ones((g.ng, dim))
+    offset = np.zeros((g.ng, dim))
+
+    def visit(mask, d, side, xw, xc):
+        vbc = model.bcs.velocity.get(side, VelocityBC())
+        uw = np.zeros(dim)
+        if vbc.wall_velocity:
+            uw[:] = vbc.wall_velocity
+        if model.bcs.pressure.get(side, ScalarBC()).kind != "dirichlet":
+            sign[mask, d] *= -1.0
+            offset[mask, d] = 2.0 * (uw[d] + dt * gb[d]) - offset[mask, d]
+            return
+        if vbc.kind == "no_slip":
+            for c in range(dim):
+                if c != d:
+                    sign[mask, c] *= -1.0
+                    offset[mask, c] = 2.0 * uw[c] - offset[mask, c]
+        elif vbc.kind != "free_slip":
+            raise ValueError(f"side {side}: velocity boundary kind {vbc.kind!r} not in "
+                             "('no_slip', 'free_slip')")
+
+    # as in Ghosts.vector_map: at a corner of a moving wall the offset depends on the order
+    # of the two reflections; take the mean of both orders
+    g.walk(x[g.src], visit)
+    fwd = offset.copy()
+    sign[:] = 1.0
+    offset[:] = 0.0
+    g.walk(x[g.src], visit, order=list(range(dim))[::-1])
+    offset[:] = 0.5 * (fwd + offset)
     return sign, offset
 
 
@@ -103,7 +177,7 @@ def assemble_ppe(model, ctx, v_star, dt):
     nl = ctx.nl
     n = nl.n
     g = ctx.ghosts
-    sgn, off = g.vector_map(model.particles.x, model.bcs.velocity, normal_even=True)
+    sgn, off = source_velocity_map(model, ctx, dt)
     v_all = g.extend(v_star, sgn, off)
     div = ops.divergence(nl.ptr, nl.col, nl.x_all, nl.Fij, v_all, ctx.vol_all, n,
                          ctx.Linv, model.numerics.grad_correction)
