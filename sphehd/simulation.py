@@ -15,6 +15,9 @@ from dataclasses import dataclass
 import numpy as np
 
 
+LANDING_STEPS = 10      # see Simulation._landing_dt
+
+
 @dataclass
 class Callback:
     fn: object
@@ -109,11 +112,7 @@ class Simulation:
                         f"time step collapsed to {dt:.3e} s ({limiter} bound; first step "
                         f"{self.dt_first:.3e} s): the run is blowing up",
                         step=m.step_count + 1, t=m.time)
-                remaining = self.stop_time - m.time
-                if dt >= remaining:
-                    dt, limiter = remaining, limiter + "+stop"
-                elif dt > 0.5 * remaining:
-                    dt = 0.5 * remaining       # avoid a tiny last step
+                dt, limiter = self._landing_dt(dt, limiter)
                 saved = self._save_state()
                 info = m.step(dt, limiter)
                 self._check_blowup(info, saved)
@@ -127,6 +126,23 @@ class Simulation:
             if self.progress is not None:
                 self.progress.close()
         return self
+
+    def _landing_dt(self, dt, limiter):
+        """Within the last ``LANDING_STEPS`` steps, the stable dt shortened to
+        ``remaining / ceil(remaining / dt)``: those steps are equal, so the run lands on
+        stop_time without a short last step. The pressure of a projection step depends on
+        dt (the divergence left in v^n enters as div v^n / dt, the density terms as
+        1/dt^2): a last step at 0.65 dt moved the Laplace jump at resolution 60 from 1.03
+        to 0.86 in the final sample. Shortening every step instead (one change of at most
+        dt/remaining each) moved the Taylor-Green 50 decay-rate error from 1.52 to 2.31 %:
+        these results depend on dt at the percent level, so only the landing is touched."""
+        remaining = self.stop_time - self.model.time
+        if dt >= remaining:
+            return remaining, limiter + "+stop"
+        n = int(np.ceil(remaining / dt * (1.0 - 1e-12)))
+        if n > LANDING_STEPS:
+            return dt, limiter
+        return remaining / n, limiter
 
     def _save_state(self):
         """Copies of the particle arrays and clock, restored if the next step blows up (so

@@ -146,11 +146,13 @@ def test_ehd_cylinder_uniform_field_shows_the_ring_lattice_seam():
 
 def test_ehd_drop_short_run_deforms_the_right_way():
     """SD1 (R > S) turns prolate with equator-to-pole surface flow, SD4 (R < S) oblate with
-    pole-to-equator flow, within the first seconds at resolution 48 (measured D at t = 6 s:
-    SD1 +9.3e-3, SD4 -4.3e-4 with the declared slow-flow numerics)."""
-    for preset, sign, bound, circ in (("sd1", 1, 6e-3, "equator_to_pole"),
-                                      ("sd4", -1, 2.8e-4, "pole_to_equator")):
-        res = run_case("ehd_drop", dict(preset=preset, resolution=48, t_end=6.0,
+    pole-to-equator flow, within the first seconds at resolution 48 (measured, session 6:
+    last sample D at t = 9.2 s SD1 +2.62e-2, SD4 -2.93e-3 with the declared slow-flow
+    numerics; SD4 turns oblate only after t = 4 s, so t = 6 s was too early for a robust
+    bound)."""
+    for preset, sign, bound, circ in (("sd1", 1, 1.7e-2, "equator_to_pole"),
+                                      ("sd4", -1, 1.9e-3, "pole_to_equator")):
+        res = run_case("ehd_drop", dict(preset=preset, resolution=48, t_end=10.0,
                                         steady_stop=False), write=False, quiet=True)
         assert res["status"] == "ok", res["reason"]
         m = res["metrics"]

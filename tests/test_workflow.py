@@ -159,3 +159,24 @@ def test_speed_blowup_stops_the_run_and_keeps_the_state_before_it(tmp_path, monk
     z = np.load(tmp_path / "r" / "checkpoint.npz")
     assert np.array_equal(z["p_x"], snap["x"])
     assert float(z["m_time"]) == snap["t"]
+
+
+def test_run_lands_on_stop_time_with_equal_last_steps():
+    """The last steps before stop_time are equal (no short last step; the pressure of a
+    projection step depends on dt) and the steps before them are the stable dt."""
+    from types import SimpleNamespace
+
+    from sphehd.simulation import LANDING_STEPS, Simulation
+    sim = Simulation.__new__(Simulation)
+    sim.stop_time = 1.0
+    sim.model = SimpleNamespace(time=0.0)
+    dt_stable = 1.0 / 37.3
+    steps = []
+    while sim.model.time < sim.stop_time - 1e-12:
+        dt, limiter = sim._landing_dt(dt_stable, "cfl")
+        steps.append(dt)
+        sim.model.time += dt
+    assert abs(sim.model.time - 1.0) < 1e-12
+    assert steps[: -LANDING_STEPS] == [dt_stable] * (len(steps) - LANDING_STEPS)
+    last = np.array(steps[-LANDING_STEPS:])
+    assert np.ptp(last) < 1e-12 and last[0] > (1 - 1.0 / LANDING_STEPS) * dt_stable
