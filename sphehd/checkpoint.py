@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .output import _jsonable, atomic_savez
+from .output import _jsonable, atomic_savez, contour_arrays, contours_from_arrays
 from .state import Particles
 
 CHECKPOINT = "checkpoint.npz"
@@ -29,6 +29,8 @@ def write_checkpoint(sim, path, meta: dict):
         arrays["m_" + k] = np.asarray(v)
     for k, v in sim.series.items():
         arrays["s_" + k] = np.asarray(v, dtype=np.float64)
+    if getattr(sim, "contours", None) is not None:
+        arrays.update(contour_arrays(sim.contours))
     meta = dict(meta, callbacks_next_time=[cb.next_time for cb in sim.callbacks],
                 series_keys=list(sim.series))
     arrays["meta"] = np.array(json.dumps(meta, default=_jsonable))
@@ -47,11 +49,14 @@ def restore(sim, path):
         parts = Particles.from_arrays({k[2:]: z[k] for k in z.files if k.startswith("p_")})
         mstate = {k[2:]: z[k] for k in z.files if k.startswith("m_")}
         series = {k: z["s_" + k].tolist() for k in meta["series_keys"]}
+        contours = contours_from_arrays(z, "c_") if "c_times" in z.files else None
     m = sim.model
     m.particles = parts
     m._props = {}
     m.set_state(mstate)
     sim.series = series
+    if contours is not None:
+        sim.contours = contours
     for cb, t in zip(sim.callbacks, meta["callbacks_next_time"]):
         cb.next_time = float(t)
     return meta

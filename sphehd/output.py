@@ -82,6 +82,39 @@ def atomic_savez(path, **arrays):
     atomic_write_bytes(path, buf.getvalue())
 
 
+def write_contours(path, contours: dict):
+    """Interface lines by time (``{t: [(m, 2) arrays]}``) to an npz, atomically: key
+    ``"<t>/<k>"`` for line k at time t (``contours.npz`` of ``bubble_breakup``)."""
+    arrays = {f"{float(t):g}/{k}": np.asarray(line, dtype=np.float64)
+              for t, lines in contours.items() for k, line in enumerate(lines)}
+    arrays["times"] = np.array(sorted(float(t) for t in contours), dtype=np.float64)
+    atomic_savez(path, **arrays)
+
+
+def contour_arrays(contours: dict, prefix="c_") -> dict:
+    """The same keys as :func:`write_contours`, for a checkpoint."""
+    out = {f"{prefix}{float(t):g}/{k}": np.asarray(line, dtype=np.float64)
+           for t, lines in contours.items() for k, line in enumerate(lines)}
+    out[prefix + "times"] = np.array(sorted(float(t) for t in contours), dtype=np.float64)
+    return out
+
+
+def contours_from_arrays(z, prefix="") -> dict:
+    """Inverse of :func:`write_contours` / :func:`contour_arrays` (``z`` an npz or dict)."""
+    files = list(z.files if hasattr(z, "files") else z.keys())
+    out = {}
+    for t in np.asarray(z[prefix + "times"]).tolist():
+        keys = [k for k in files if k.startswith(f"{prefix}{t:g}/")]
+        keys.sort(key=lambda k: int(k.rsplit("/", 1)[1]))
+        out[float(t)] = [np.asarray(z[k]) for k in keys]
+    return out
+
+
+def read_contours(path) -> dict:
+    with np.load(path) as z:
+        return contours_from_arrays(z)
+
+
 # --- snapshots and ParaView files -----------------------------------------------------
 
 def snapshot_arrays(model) -> dict:

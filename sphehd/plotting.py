@@ -88,6 +88,27 @@ def plot_interface(ax, snap, level=0.5, window=None, **kw):
     return ax.contour(xs, ys, C, levels=[level], **kw)
 
 
+def plot_contours(axes, contours: dict, box=None, label="t* = {t:g}", **kw):
+    """Interface lines by time (``contours.npz`` of ``bubble_breakup``, read with
+    :func:`sphehd.output.read_contours`), one panel per time on ``axes`` (a sequence);
+    ``box`` = ((x0, y0), (x1, y1)) draws the walls."""
+    kw.setdefault("color", "k")
+    kw.setdefault("lw", 0.9)
+    times = sorted(contours)
+    for ax, t in zip(axes, times):
+        for line in contours[t]:
+            closed = np.vstack([line, line[:1]])
+            ax.plot(closed[:, 0], closed[:, 1], **kw)
+        if box is not None:
+            (x0, y0), (x1, y1) = box
+            ax.plot([x0, x1, x1, x0, x0], [y0, y0, y1, y1, y0], color="0.5", lw=0.8)
+        ax.set_aspect("equal")
+        ax.set_title(label.format(t=t), fontsize=9)
+        ax.set_xticks([])
+        ax.set_yticks([])
+    return times
+
+
 def plot_streamlines(ax, snap, window=None, density=1.2, spacing=None, **kw):
     """Streamlines of the interpolated velocity (matplotlib ``streamplot``)."""
     xs, ys, V = grid_field(snap, snap["v"], window=window,

@@ -23,7 +23,8 @@ from .errors import SimulationError, SolverError
 from .numerics import NUMERICS_KEYS, Numerics, non_default
 from .config import write_case_file
 from .checkpoint import checkpoint_path, read_meta, restore, write_checkpoint
-from .output import SnapshotWriter, write_final_snapshot, write_json, write_series_csv
+from .output import (SnapshotWriter, write_contours, write_final_snapshot, write_json,
+                     write_series_csv)
 from .params import ConfigError, as_dict, resolve
 
 
@@ -205,7 +206,11 @@ def resume_run(run_dir, t_end=None, quiet=False):
     mod = get_case(case)
     overrides = dict(meta["params"])
     if t_end is not None:
-        overrides["t_end"] = t_end
+        fields = mod.Params.__dataclass_fields__
+        if "t_end" in fields:
+            overrides["t_end"] = t_end
+        elif "t_end_star" in fields and hasattr(mod, "TSCALE"):
+            overrides["t_end_star"] = t_end / mod.TSCALE    # the case's time in t* units
     params = resolve(mod.Params, overrides)
     numerics = resolve(Numerics, meta["numerics"])
     meta["params"] = as_dict(params)
@@ -273,6 +278,8 @@ def _finish(mod, case, sim, params, numerics, outdir, meta, t0, quiet, write):
     if write:
         write_series_csv(outdir / "series.csv", sim.series)
         write_final_snapshot(outdir / "final.npz", sim, {"case": case, **as_dict(params)})
+        if getattr(sim, "contours", None):
+            write_contours(outdir / "contours.npz", sim.contours)
         write_json(outdir / "metrics.json", result)
     if not quiet:
         print(summary(result))

@@ -34,3 +34,14 @@ def test_ehd_tc_figure_rows_and_times(tmp_path):
     ehd_tc_figure.main([str(rd), str(rd), "--times", "0", "0.005", "0.01", "1",
                         "--out", str(png)])
     assert png.stat().st_size > 10000
+
+
+def test_bubble_breakup_figure_from_a_run(tmp_path):
+    from sphehd.runner import run_case
+    sys.path.insert(0, str(ROOT / "examples"))
+    import bubble_breakup
+    rd = tmp_path / "bb"
+    run_case("bubble_breakup", {"resolution": 24, "t_end_star": 3.7}, out=rd, quiet=True)
+    png = tmp_path / "bb.png"
+    bubble_breakup.main(["--run", str(rd), "--out", str(png)])
+    assert png.stat().st_size > 10000

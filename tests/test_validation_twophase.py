@@ -50,10 +50,31 @@ def test_hysing_tc2_density_ratio_1000_runs_to_its_end_time():
 
 @pytest.mark.slow
 def test_bubble_breakup_runs_through_breakup():
-    # Not yet reached: at resolution 36 the run stops at t* = 2.2 with the declared
-    # overrides (t* = 0.52 without); see docs/status.md.
+    # Measured at 120 x 200 (session 6, 1 thread: 4,364 steps, 669 s): status ok at t* =
+    # 6, area drift +0.25 % (at most 0.38 %), up to 6 fragments, 4 at the end. Before the
+    # adjoint wall projection it stopped at t* = 2.2 at resolution 36.
     m = run("bubble_breakup", resolution=120)["metrics"]
     assert abs(m["area_drift"]) <= 0.01
+    assert m["fragments_max"] >= 2
+
+
+def test_bubble_breakup_36_runs_through_breakup_and_writes_contours(tmp_path):
+    # CI size. Measured at 36 (session 6): status ok at t* = 6 (425 steps, 8 s), area
+    # drift +2.1 % (at most 3.5 %), up to 2 fragments.
+    import numpy as np
+
+    from sphehd.output import read_contours
+    res = run_case("bubble_breakup", {"resolution": 36}, out=tmp_path / "bb", quiet=True)
+    assert res["status"] == "ok", res["reason"]
+    m = res["metrics"]
+    assert m["t_star_final"] == 6.0 and m["fragments_max"] >= 2
+    assert m["area_drift_max"] < 0.05
+    c = read_contours(tmp_path / "bb" / "contours.npz")
+    assert sorted(c) == [3.2, 3.6, 4.0, 4.4, 4.8, 5.2, 5.6]
+    for lines in c.values():
+        pts = np.vstack(lines)
+        assert pts.shape[1] == 2 and (pts[:, 0] > 0).all() and (pts[:, 0] < 6).all()
+        assert (pts[:, 1] > 0).all() and (pts[:, 1] < 10).all()
 
 
 @pytest.mark.slow

@@ -180,3 +180,19 @@ def test_run_lands_on_stop_time_with_equal_last_steps():
     assert steps[: -LANDING_STEPS] == [dt_stable] * (len(steps) - LANDING_STEPS)
     last = np.array(steps[-LANDING_STEPS:])
     assert np.ptp(last) < 1e-12 and last[0] > (1 - 1.0 / LANDING_STEPS) * dt_stable
+
+
+def test_resumed_run_keeps_the_contours_recorded_before_the_checkpoint(tmp_path):
+    """bubble_breakup records interface lines at t* = 3.2, 3.6, ...: those recorded before a
+    checkpoint are in it, so the resumed run's contours.npz has every time."""
+    from sphehd.output import read_contours
+    rd = tmp_path / "bb"
+    run_case("bubble_breakup", {"resolution": 24, "t_end_star": 3.4}, out=rd, quiet=True,
+             checkpoint_every=5)
+    first = read_contours(rd / "contours.npz")
+    assert sorted(first) == [3.2]
+    resume_run(rd, t_end=3.7 * np.sqrt(2.0), quiet=True)
+    both = read_contours(rd / "contours.npz")
+    assert sorted(both) == [3.2, 3.6]
+    for a, b in zip(first[3.2], both[3.2]):
+        assert np.array_equal(a, b)
