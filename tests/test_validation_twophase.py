@@ -13,12 +13,13 @@ def run(case, **kw):
 
 
 def test_laplace_40():
-    # measured at resolution 40 (10 particles per radius), t_end 0.5 s:
-    # dp = 1.0300 (gamma/R = 1), dp_l2 = 0.0117, area drift -5.8e-4
+    # measured at resolution 40 (10 particles per radius), t_end 0.5 s, with the declared
+    # slow-flow numerics (session 6): dp = 1.0076 (gamma/R = 1), dp_l2 = 0.0045, area
+    # drift +2.1e-3 (default numerics: 1.0300, 0.0117, -5.8e-4)
     m = run("laplace", resolution=40, t_end=0.5)["metrics"]
-    assert abs(m["dp"] - 1.0) < 0.045
-    assert m["dp_l2"] < 0.0175
-    assert abs(m["area_drift"]) < 9e-4
+    assert abs(m["dp"] - 1.0) < 0.0114
+    assert m["dp_l2"] < 0.0067
+    assert abs(m["area_drift"]) < 3.1e-3
 
 
 def test_hysing_tc1_early_rise_against_basilisk():
