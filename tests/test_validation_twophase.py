@@ -70,6 +70,9 @@ def test_bubble_breakup_36_runs_through_breakup_and_writes_contours(tmp_path):
     m = res["metrics"]
     assert m["t_star_final"] == 6.0 and m["fragments_max"] >= 2
     assert m["area_drift_max"] < 0.05
+    # the area guard (issue 8) warns once in the log when the drift passes 1 %
+    log = (tmp_path / "bb" / "run.log").read_text()
+    assert log.count("drop area drift") == 1 and "beyond 1 %" in log
     c = read_contours(tmp_path / "bb" / "contours.npz")
     assert sorted(c) == [3.2, 3.6, 4.0, 4.4, 4.8, 5.2, 5.6]
     for lines in c.values():

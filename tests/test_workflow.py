@@ -196,3 +196,24 @@ def test_resumed_run_keeps_the_contours_recorded_before_the_checkpoint(tmp_path)
     assert sorted(both) == [3.2, 3.6]
     for a, b in zip(first[3.2], both[3.2]):
         assert np.array_equal(a, b)
+
+
+def test_non_finite_velocity_stops_the_run_with_where_and_when(tmp_path, monkeypatch):
+    """Issue 8 guard: a NaN in the velocity (here injected after step 5) stops the run
+    with a named error saying what, at which step and time, before any particle moves;
+    metrics.json records the failure and the checkpoint holds finite particles."""
+    from sphehd.model import Model
+    step = Model.step
+
+    def poisoned(self, dt=None, limiter=None):
+        if self.step_count == 5:
+            self.particles.v[7, 1] = np.nan
+        return step(self, dt, limiter)
+    monkeypatch.setattr(Model, "step", poisoned)
+    res = run_case("taylor_green", {"resolution": 16, "t_end": 1.0}, out=tmp_path / "r",
+                   quiet=True)
+    assert res["status"] == "failed"
+    assert "step 6" in res["reason"] and "t =" in res["reason"]
+    assert "non-finite" in res["reason"] or "NaN" in res["reason"], res["reason"]
+    with np.load(tmp_path / "r" / "checkpoint.npz") as z:
+        assert np.all(np.isfinite(z["p_x"]))
