@@ -237,15 +237,21 @@ class Ghosts:
                 sign[mask, c] *= -1.0
                 offset[mask, c] = 2.0 * uw[c] - offset[mask, c]
 
-        # At a corner the composed mirror depends on the order of the two reflections when
-        # a wall moves (lid meeting a resting wall): one order drags fluid into the resting
-        # wall. The offset is the mean of the forward and reverse orders, which for two
-        # resting walls is the same as either (point reflection).
+        return self.walk_both_orders(x, visit, sign, offset)
+
+    def walk_both_orders(self, x, visit, sign, offset):
+        """Fill the vector map (``sign``, ``offset``, both starting at 1 and 0) that
+        ``visit`` builds, walking the reflections in axis order and in reverse order.
+
+        At a corner the composed mirror depends on the order of the two reflections when
+        a wall moves (lid meeting a resting wall): one order drags fluid into the resting
+        wall. The offset is the mean of the forward and reverse orders, which for two
+        resting walls is the same as either (point reflection)."""
         self.walk(x[self.src], visit)
         fwd = offset.copy()
         sign[:] = 1.0
         offset[:] = 0.0
-        self.walk(x[self.src], visit, order=list(range(dim))[::-1])
+        self.walk(x[self.src], visit, order=list(range(self.box.dim))[::-1])
         offset[:] = 0.5 * (fwd + offset)
         return sign, offset
 

@@ -161,15 +161,8 @@ def source_velocity_map(model, ctx, dt):
             raise ValueError(f"side {side}: velocity boundary kind {vbc.kind!r} not in "
                              "('no_slip', 'free_slip')")
 
-    # as in Ghosts.vector_map: at a corner of a moving wall the offset depends on the order
-    # of the two reflections; take the mean of both orders
-    g.walk(x[g.src], visit)
-    fwd = offset.copy()
-    sign[:] = 1.0
-    offset[:] = 0.0
-    g.walk(x[g.src], visit, order=list(range(dim))[::-1])
-    offset[:] = 0.5 * (fwd + offset)
-    return sign, offset
+    # at a corner of a moving wall the offset depends on the order of the reflections
+    return g.walk_both_orders(x, visit, sign, offset)
 
 
 def assemble_ppe(model, ctx, v_star, dt):
