@@ -82,21 +82,19 @@ def atomic_savez(path, **arrays):
     atomic_write_bytes(path, buf.getvalue())
 
 
-def write_contours(path, contours: dict):
-    """Interface lines by time (``{t: [(m, 2) arrays]}``) to an npz, atomically: key
-    ``"<t>/<k>"`` for line k at time t (``contours.npz`` of ``bubble_breakup``)."""
-    arrays = {f"{float(t):g}/{k}": np.asarray(line, dtype=np.float64)
-              for t, lines in contours.items() for k, line in enumerate(lines)}
-    arrays["times"] = np.array(sorted(float(t) for t in contours), dtype=np.float64)
-    atomic_savez(path, **arrays)
-
-
 def contour_arrays(contours: dict, prefix="c_") -> dict:
-    """The same keys as :func:`write_contours`, for a checkpoint."""
+    """Interface lines by time (``{t: [(m, 2) arrays]}``) as npz arrays: key
+    ``"<prefix><t>/<k>"`` for line k at time t, and ``"<prefix>times"``."""
     out = {f"{prefix}{float(t):g}/{k}": np.asarray(line, dtype=np.float64)
            for t, lines in contours.items() for k, line in enumerate(lines)}
     out[prefix + "times"] = np.array(sorted(float(t) for t in contours), dtype=np.float64)
     return out
+
+
+def write_contours(path, contours: dict):
+    """``contours.npz`` of ``bubble_breakup`` (:func:`contour_arrays` without a prefix),
+    written atomically."""
+    atomic_savez(path, **contour_arrays(contours, prefix=""))
 
 
 def contours_from_arrays(z, prefix="") -> dict:
