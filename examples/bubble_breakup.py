@@ -16,6 +16,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
+from sphehd.cases.bubble_breakup import R  # noqa: E402
 from sphehd.output import read_contours, read_series_csv  # noqa: E402
 from sphehd.plotting import plot_contours  # noqa: E402
 from sphehd.runner import run_case  # noqa: E402
@@ -29,7 +30,7 @@ def figure(run_dir, out):
     fig = plt.figure(figsize=(1.35 * n + 0.5, 4.6))
     gs = fig.add_gridspec(2, n, height_ratios=[3, 1.1])
     axes = [fig.add_subplot(gs[0, k]) for k in range(n)]
-    plot_contours(axes, contours, box=((0.0, 0.0), (6.0, 10.0)))
+    plot_contours(axes, contours, box=((0.0, 0.0), (6 * R, 10 * R)))   # the case's box
     ax = fig.add_subplot(gs[1, :])
     ax.step(series["t_star"], series["fragments"], where="post", color="k", lw=0.9)
     ax.set_xlabel("t*")

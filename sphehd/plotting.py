@@ -99,12 +99,11 @@ def plot_contours(axes, contours: dict, box=None, label="t* = {t:g}", **kw):
         for line in contours[t]:
             closed = np.vstack([line, line[:1]])
             ax.plot(closed[:, 0], closed[:, 1], **kw)
-        if box is not None:
-            (x0, y0), (x1, y1) = box
-            ax.plot([x0, x1, x1, x0, x0], [y0, y0, y1, y1, y0], color="0.5", lw=0.8)
         ax.set_aspect("equal")
         ax.set_title(label.format(t=t), fontsize=9)
         if box is not None:
+            (x0, y0), (x1, y1) = box
+            ax.plot([x0, x1, x1, x0, x0], [y0, y0, y1, y1, y0], color="0.5", lw=0.8)
             ax.set_axis_off()          # the walls are the frame
         else:
             ax.set_xticks([])
