@@ -10,7 +10,8 @@
     sphehd validate [--quick] [--cases a,b,...] [--out DIR]
 
 Exit status: 0 ok, 1 run failed (status "failed" in metrics.json), 2 invalid input,
-130 interrupted by Ctrl-C (a checkpoint is written; ``sphehd resume`` continues).
+130 interrupted by Ctrl-C or SIGTERM (a checkpoint is written; ``sphehd resume``
+continues).
 """
 from __future__ import annotations
 

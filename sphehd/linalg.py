@@ -172,6 +172,41 @@ class LinearSolver:
                      solver=self, b_scale=b_scale)
 
 
+def _ensure_hierarchy(solver: LinearSolver, A):
+    """Build the solver's AMG hierarchy on ``A`` when it is missing or stale; returns
+    (rebuilt, set-up seconds)."""
+    n = A.shape[0]
+    t0 = time.perf_counter()
+    if not solver._needs_rebuild(A):
+        return False, 0.0
+    # The old hierarchy goes first, and pyamg gets A without a copy: at 1M particles
+    # the copies made the AMG set-up the memory peak of the step.
+    solver._M = None
+    solver.A_built = A
+    try:
+        solver._M = ParallelVCycle(_build_hierarchy(A, solver.amg))
+        solver.A_built = solver._M.level0_matrix()
+    except (ValueError, ZeroDivisionError, FloatingPointError) as e:
+        solver.A_built = None
+        raise SolverError(f"{solver.name}: AMG set-up failed ({e}; {n} unknowns, "
+                          f"diagonal from {A.diagonal().min():.3e} to "
+                          f"{A.diagonal().max():.3e})") from e
+    solver.age = 0
+    solver.base_iters = None
+    solver.excess = 0
+    return True, time.perf_counter() - t0
+
+
+def _count(solver: LinearSolver, iters: int, rebuilt: bool) -> None:
+    """Age and iteration bookkeeping that decides the next rebuild."""
+    solver.age += 1
+    solver.last_iters = iters
+    if rebuilt:
+        solver.base_iters = iters
+    elif solver.base_iters is not None:
+        solver.excess += max(0, iters - solver.base_iters)
+
+
 def solve(A, b, x0=None, rtol=None, method=None, amg=None, nullspace_constant=False,
           weights=None, solver: LinearSolver | None = None, name="system", b_scale=0.0):
     """Solve ``A x = b``; return ``(x, SolveInfo)``; raise :class:`SolverError` on failure.
@@ -194,26 +229,7 @@ def solve(A, b, x0=None, rtol=None, method=None, amg=None, nullspace_constant=Fa
     b = np.asarray(b, dtype=np.float64)
     if nullspace_constant:
         b = b - b.mean()
-    rebuilt = False
-    t0 = time.perf_counter()
-    if solver._needs_rebuild(A):
-        # The old hierarchy goes first, and pyamg gets A without a copy: at 1M particles
-        # the copies made the AMG set-up the memory peak of the step.
-        solver._M = None
-        solver.A_built = A
-        try:
-            solver._M = ParallelVCycle(_build_hierarchy(A, solver.amg))
-            solver.A_built = solver._M.level0_matrix()
-        except (ValueError, ZeroDivisionError, FloatingPointError) as e:
-            solver.A_built = None
-            raise SolverError(f"{solver.name}: AMG set-up failed ({e}; {n} unknowns, "
-                              f"diagonal from {A.diagonal().min():.3e} to "
-                              f"{A.diagonal().max():.3e})") from e
-        solver.age = 0
-        solver.base_iters = None
-        solver.excess = 0
-        rebuilt = True
-    setup_s = time.perf_counter() - t0 if rebuilt else 0.0
+    rebuilt, setup_s = _ensure_hierarchy(solver, A)
     if x0 is None and solver.x_prev is not None and solver.x_prev.shape[0] == n:
         x0 = solver.x_prev
         if solver.extrapolate and solver.x_prev2 is not None and solver.x_prev2.shape[0] == n:
@@ -253,13 +269,62 @@ def solve(A, b, x0=None, rtol=None, method=None, amg=None, nullspace_constant=Fa
         else:
             x = x - np.dot(weights, x) / weights.sum()
     solve_s = time.perf_counter() - t1
-    solver.age += 1
-    solver.last_iters = iters
-    if rebuilt:
-        solver.base_iters = iters
-    elif solver.base_iters is not None:
-        solver.excess += max(0, iters - solver.base_iters)
+    _count(solver, iters, rebuilt)
     solver.x_prev2 = solver.x_prev if solver.extrapolate else None
     solver.x_prev = x.copy()
+    return x, SolveInfo(name=solver.name, iterations=iters, residual=res, setup_s=setup_s,
+                        solve_s=solve_s, rebuilt=rebuilt)
+
+
+def solve_coupled(apply, A0, b, x0, solver: LinearSolver, b_scale=0.0, restart=30):
+    """Solve a coupled nonsymmetric system K x = b of k blocks of size n, K given by
+    ``apply`` (x -> K x), by GMRES preconditioned with the AMG cycle of the SPD block
+    ``A0`` (n x n) on each block; return ``(x, SolveInfo)``.
+
+    Used where an SPD block-diagonal part dominates and a smaller coupling ties the
+    blocks (the backward-Euler step of the full viscous term: one Helmholtz block per
+    velocity component, coupled by grad(mu).grad(v)^T at the interface). The hierarchy
+    is kept and rebuilt by the rules of :class:`LinearSolver`; ``b_scale`` as in
+    :func:`solve`. Raises :class:`SolverError` when GMRES does not reach the tolerance."""
+    n = A0.shape[0]
+    N = b.shape[0]
+    k = N // n
+    if k * n != N:
+        raise ValueError(f"{solver.name}: right-hand side of {N} not a multiple of {n}")
+    rebuilt, setup_s = _ensure_hierarchy(solver, A0)
+    M0 = solver._M
+
+    def prec(r):
+        out = np.empty(N)
+        for c in range(k):
+            out[c * n:(c + 1) * n] = M0.matvec_inplace(r[c * n:(c + 1) * n])
+        return out
+
+    t1 = time.perf_counter()
+    bnorm = float(np.linalg.norm(b))
+    atol = 1e-10 * float(b_scale)
+    if bnorm <= atol:
+        x, iters, res = np.zeros(N), 0, 0.0
+    else:
+        Kop = spla.LinearOperator((N, N), matvec=apply, dtype=np.float64)
+        Mop = spla.LinearOperator((N, N), matvec=prec, dtype=np.float64)
+        count = [0]
+
+        def cb(_res):
+            count[0] += 1
+
+        x, info = spla.gmres(Kop, b, x0=x0, rtol=solver.rtol, atol=atol, restart=restart,
+                             maxiter=max(1, solver.maxiter // restart), M=Mop, callback=cb,
+                             callback_type="pr_norm")
+        iters = count[0]
+        res = float(np.linalg.norm(b - apply(x))) / bnorm
+        if not np.all(np.isfinite(x)) or \
+                (info != 0 and res * bnorm > 10 * max(solver.rtol * bnorm, atol)):
+            raise SolverError(
+                f"{solver.name}: gmres+{solver.amg} (block preconditioner) did not converge "
+                f"(info={info}, {iters} iterations, relative residual {res:.3e}, "
+                f"tolerance {solver.rtol:.1e}, {N} unknowns)")
+    solve_s = time.perf_counter() - t1
+    _count(solver, iters, rebuilt)
     return x, SolveInfo(name=solver.name, iterations=iters, residual=res, setup_s=setup_s,
                         solve_s=solve_s, rebuilt=rebuilt)

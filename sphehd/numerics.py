@@ -63,9 +63,9 @@ class Numerics:
                                 doc="Maxwell-stress divergence form (physics/electric.py)")
     potential_rtol: float = param(1e-8, low=1e-14, high=1e-2,
                                   doc="potential solve relative tolerance (SPEC 4)")
-    viscous_implicit: bool = param(False, doc="backward-Euler div(mu grad v) (physics/"
-                                              "viscosity.py): no viscous bound with "
-                                              "viscous_form = 'hu_adams'")
+    viscous_implicit: bool = param(False, doc="backward-Euler viscous step, the full forms' "
+                                              "grad(mu).grad(v)^T term included "
+                                              "(physics/viscosity.py): no viscous bound")
     heat_implicit: bool = param(False, doc="backward-Euler heat conduction (no thermal "
                                            "time-step bound; physics/heat.py)")
     wall_projection: str = param("adjoint", choices=("adjoint", "consistent"),

@@ -244,7 +244,7 @@ def _finish(mod, case, sim, params, numerics, outdir, meta, t0, quiet, write):
                        f"t = {sim.model.time:.6g} s) kept in {checkpoint_path(outdir)}")
     except KeyboardInterrupt as e:
         interrupted = True
-        status, reason = "failed", f"interrupted by the user ({e})"
+        status, reason = "failed", f"interrupted ({e})"
         metrics = {}
         if write:
             write_checkpoint(sim, checkpoint_path(outdir), meta)

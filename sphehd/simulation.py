@@ -85,23 +85,27 @@ class Simulation:
         return False
 
     def run(self):
-        """Advance to the stop time. Ctrl-C (SIGINT) is honoured between steps: the step
-        under way completes and KeyboardInterrupt is raised with the state consistent, so
-        the caller can write a checkpoint."""
+        """Advance to the stop time. Ctrl-C (SIGINT) and SIGTERM (``kill``, a batch
+        scheduler's time limit) are honoured between steps: the step under way completes
+        and KeyboardInterrupt is raised with the state consistent, so the caller can write
+        a checkpoint."""
         m = self.model
         t0 = time.perf_counter()
         if m.step_count == 0:
             self._run_callbacks(force=True)
-        old = None
+        old = {}
         if threading.current_thread() is threading.main_thread():
             def handler(signum, frame):
-                self._interrupted = True
-            old = signal.signal(signal.SIGINT, handler)
+                self._interrupted = signal.Signals(signum).name
+            for sig in (signal.SIGINT, signal.SIGTERM):
+                old[sig] = signal.signal(sig, handler)
         try:
             while not self.done():
                 if self._interrupted:
+                    name = self._interrupted if isinstance(self._interrupted, str) \
+                        else "SIGINT"
                     self._interrupted = False
-                    raise KeyboardInterrupt(f"interrupted at step {m.step_count}, "
+                    raise KeyboardInterrupt(f"{name} at step {m.step_count}, "
                                             f"t = {m.time:.6g} s")
                 dt, limiter = m.stable_dt()
                 if self.dt_first is None:
@@ -120,8 +124,8 @@ class Simulation:
                 if self.progress is not None:
                     self.progress.update(m.time)
         finally:
-            if old is not None:
-                signal.signal(signal.SIGINT, old)
+            for sig, h in old.items():
+                signal.signal(sig, h)
             self.wall_s += time.perf_counter() - t0
             if self.progress is not None:
                 self.progress.close()

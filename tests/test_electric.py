@@ -45,6 +45,27 @@ def test_linear_potential_with_varying_electrode_values_is_exact(jitter):
     assert np.allclose(m.ctx.E, [-0.7, 2.0], atol=1e-5)
 
 
+def test_field_ramp_scales_the_electrode_values():
+    """With ramp T the field (varying wall values included) at t = T/4 is half the full
+    field, so |E|^2 rises linearly; after T it is the full field; a negative ramp is
+    refused by name."""
+    g = (0.7, -2.0)
+    bcs = {s: ScalarBC("dirichlet", 0.3, g) for s in ("x-", "x+", "y-", "y+")}
+    m, el = _model(20, 0.0, bcs)
+    el.ramp = 8.0
+    exact = 0.3 + m.particles.x @ np.array(g)
+    m.time = 2.0
+    el.stage(m, m.ctx)
+    assert np.allclose(m.ctx.phi, 0.5 * exact, atol=1e-7)
+    assert np.allclose(m.ctx.E, [-0.35, 1.0], atol=1e-5)
+    m.time = 8.5
+    el.stage(m, m.ctx)
+    assert np.allclose(m.ctx.E, [-0.7, 2.0], atol=1e-5)
+    assert el.field_scale(0.0) == 0.0
+    with pytest.raises(ValueError, match="ramp"):
+        ElectricField(bcs, ramp=-1.0)
+
+
 def test_mixed_walls_uniform_field_has_no_force_and_no_charge():
     """Electrodes top/bottom, insulating sides: uniform field, zero charge and zero force
     (the ghost tensor rule at Neumann and Dirichlet walls and corners)."""

@@ -122,3 +122,51 @@ def test_poiseuille_start_up_explicit_and_implicit_viscosity(implicit):
 
 POIS_EXPLICIT = 0.0062
 POIS_IMPLICIT = 0.0037
+
+
+def _viscous_drop(form, implicit, mu_d=0.5, n=24):
+    from sphehd.cases._common import drop_particles
+    from sphehd.numerics import Numerics
+    from sphehd.physics import Viscosity
+    dx = 1.0 / n
+    parts = drop_particles((0.0, 0.0), (1.0, 1.0), dx, (0.5, 0.5), 0.25)
+    x = parts.x
+    parts.v[:] = np.c_[np.sin(np.pi * x[:, 0]) * np.cos(np.pi * x[:, 1]) + 0.3 * x[:, 1],
+                       -np.cos(np.pi * x[:, 0]) * np.sin(np.pi * x[:, 1]) + 0.2 * x[:, 0] ** 2]
+    term = Viscosity()
+    m = Model(parts, Box((0.0, 0.0), (1.0, 1.0)), dx,
+              [Fluid(rho=1.0, mu=1.0), Fluid(rho=2.0, mu=mu_d)], [term],
+              numerics=Numerics(viscous_form=form, viscous_implicit=implicit))
+    m.ctx = prepare(m)
+    return m, term
+
+
+@pytest.mark.parametrize("form", ["full", "full_weighted"])
+def test_implicit_full_viscous_step_carries_the_transpose_term(form):
+    """The coupled backward-Euler step of the full forms differs from the component-wise
+    (hu_adams) one by dt G(v*), G the explicit grad(mu).grad(v)^T term: checked at a
+    small dt (relative error O(dt)), and at 50 times the explicit full-form bound the
+    step stays bounded (no growth of the velocity)."""
+    m, term = _viscous_drop(form, True)
+    mh, termh = _viscous_drop("hu_adams", True)
+    G = term.transpose_term(m, m.ctx, m.ctx.v_all, term.grad_mu(m, m.ctx))
+    assert np.abs(G).max() > 0.1
+    v = m.particles.v
+    term.solver.rtol = termh.solver.rtol = 1e-12     # the difference is O(dt) of v
+    err = {}
+    for dt in (1e-5, 1e-6):
+        v_full, infos = term.implicit_step(m, m.ctx, v.copy(), dt)
+        v_hu, _ = termh.implicit_step(mh, mh.ctx, v.copy(), dt)
+        assert infos[0].iterations < 30
+        err[dt] = np.abs((v_full - v_hu) / dt - G).max()
+    # measured 0.061 and 0.0061 against max |G| = 11.5 (first order in dt)
+    assert err[1e-6] < 2e-3 * np.abs(G).max()
+    assert err[1e-6] < 0.2 * err[1e-5]
+    # explicit bound of the full form: 0.125 h^2 min(rho)/max(mu)
+    me, terme = _viscous_drop(form, False)
+    dt_e = terme.max_dt(me)[0]
+    assert term.max_dt(m)[0] == np.inf
+    term.solver.rtol = 1e-8
+    v_big, _ = term.implicit_step(m, m.ctx, v.copy(), 50 * dt_e)
+    assert np.all(np.isfinite(v_big))
+    assert np.abs(v_big).max() <= np.abs(v).max()

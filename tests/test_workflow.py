@@ -85,7 +85,10 @@ def test_snapshots_vtk_and_load(tmp_path):
     np.testing.assert_array_equal(vtu["v"][:, :2], last["v"])
 
 
-def test_ctrl_c_writes_checkpoint_and_resume_finishes(tmp_path):
+@pytest.mark.parametrize("sig", ["SIGINT", "SIGTERM"])
+def test_ctrl_c_writes_checkpoint_and_resume_finishes(tmp_path, sig):
+    """Ctrl-C and SIGTERM (kill, a scheduler's time limit) end the run after the step
+    under way, with metrics.json saying so and a checkpoint that resumes."""
     out = tmp_path / "int"
     proc = subprocess.Popen([sys.executable, "-m", "sphehd", "run", "couette", "--set",
                              "resolution=24", "--out", str(out), "--quiet"],
@@ -95,13 +98,13 @@ def test_ctrl_c_writes_checkpoint_and_resume_finishes(tmp_path):
     while not (out / "params.json").exists() and time.time() < deadline:
         time.sleep(0.2)
     time.sleep(4.0)
-    proc.send_signal(signal.SIGINT)
+    proc.send_signal(getattr(signal, sig))
     proc.communicate(timeout=300)
     if proc.returncode == 0:
         pytest.skip("run finished before the interrupt arrived")
     assert proc.returncode == 130
     m = json.loads((out / "metrics.json").read_text())
-    assert m["status"] == "failed" and "interrupted" in m["reason"]
+    assert m["status"] == "failed" and "interrupted" in m["reason"] and sig in m["reason"]
     assert checkpoint_path(out).exists()
     res = resume_run(out, quiet=True)
     assert res["status"] == "ok" and res["sim_time"] == pytest.approx(1.0)

@@ -14,6 +14,14 @@ section 9 (gamma = 1 N/m for SD1-SD4, 3 N/m for SD5); explicit ``eps_d``, ``cond
 ``S`` and ``R_ratio`` give the drop's values from the bulk ones (giving them together with
 ``eps_d``/``cond_d`` is an error). A value of 0 means "from the preset".
 
+``ramp_periods`` > 0 switches the field on gradually: E0^2 rises linearly over that many
+T2 (the default 0 is the step field of SPEC V3 and Basilisk). Measured on SD1 at 240
+(session 7): with a ramp of one T2 the peak-to-peak of D over the second and third
+periods (t = 42-83 s and 83-124 s) falls from 0.0327 and 0.0122 to 0.0084 and 0.0066,
+but what is left decays only by a factor 0.8 per period (the circulation builds up on
+the viscous time a^2 rho / mu = 250 s), so the steady test is not passed sooner. The
+steady test starts at the later of 3 T2 and the ramp's end plus 2 T2.
+
 Runs until D is steady by SPEC V3's test (t >= 3 T2, T2 = 2 pi sqrt((rho_d + rho_b) a^3 /
 (6 gamma)); the mean of D over the last period within 1 % of the mean over the period
 before; peak-to-peak over the last period <= 2 % of |D|; centroid within 0.02 a of the
@@ -91,6 +99,9 @@ class Params:
     gamma: float = param(0.0, unit="N/m", low=0.0, doc="surface tension (0: preset)")
     E0: float = param(1.0, unit="V/m", low=0.0, doc="applied field (0: none, a capillary "
                                                      "oscillation test with D0)")
+    ramp_periods: float = param(0.0, low=0.0, high=20.0,
+                                doc="switch-on time of the field in capillary periods T2: "
+                                    "E0^2 rises linearly over it (0: at t = 0, SPEC V3)")
     D0: float = param(0.0, low=-0.5, high=0.5, doc="initial deformation (area-preserving "
                                                     "ellipse, > 0 along the field)")
     mu_d: float = param(1.0, unit="Pa s", low=0.0, low_open=True, doc="drop viscosity")
@@ -241,13 +252,14 @@ def build(p: Params, numerics=None) -> Simulation:
     fluids = [Fluid(rho=p.rho_b, mu=p.mu_b, eps=eps_b, cond=cond_b),
               Fluid(rho=p.rho_d, mu=p.mu_d, eps=eps_d, cond=cond_d)]
     terms = [Viscosity(), SurfaceTension(gamma)]
+    T2 = an.capillary_period(p.rho_d, p.rho_b, p.R_drop, gamma)
     if p.E0 > 0:
         terms.append(ElectricField({"y-": ScalarBC("dirichlet", 0.0),
-                                    "y+": ScalarBC("dirichlet", p.E0 * L)}, mode=p.mode))
+                                    "y+": ScalarBC("dirichlet", p.E0 * L)}, mode=p.mode,
+                                   ramp=p.ramp_periods * T2))
     model = Model(parts, box, dx, fluids, terms,
                   bcs=FieldBCs(pressure=pres), numerics=numerics,
                   geometry=InterfaceGeometry())
-    T2 = an.capillary_period(p.rho_d, p.rho_b, p.R_drop, gamma)
     sim = Simulation(model, p.t_end)
     sim.params = p
     sim.center = c
@@ -308,7 +320,7 @@ def _before_drift(sim, s) -> dict:
 def steady_test(sim) -> bool:
     """SPEC V3's steady-state test, evaluated on the recorded D series."""
     p = sim.params
-    if sim.model.time < 3 * sim.T2:
+    if sim.model.time < max(3.0, p.ramp_periods + 2.0) * sim.T2:
         return False
     got = _periods(sim)
     if got is None:

@@ -210,10 +210,17 @@ class ElectricField:
         phi_g = 2 corner_value - phi_s instead of the composition of the two walls' rules
         (SPEC V8: the corners take the 0 V walls' value where a live electrode meets
         grounded ones).
+    ramp : float
+        Switch-on time in s: the electrode values are scaled by sqrt(min(t / ramp, 1)),
+        so |E|^2 and the electric force rise linearly from 0 to their full value over
+        ``ramp`` (0: full field from t = 0). The potential problem is linear, so the
+        scaled solution is the scaled full-field solution; charge relaxation is taken as
+        instantaneous throughout (SPEC 1).
     """
     name = "electric"
 
-    def __init__(self, bcs: dict, mode="leaky", force=True, amg=None, corner_value=None):
+    def __init__(self, bcs: dict, mode="leaky", force=True, amg=None, corner_value=None,
+                 ramp=0.0):
         if mode not in ("leaky", "perfect"):
             raise ValueError(f"electric mode {mode!r} not in ('leaky', 'perfect')")
         if not any(bc.kind == "dirichlet" for bc in bcs.values()):
@@ -222,10 +229,19 @@ class ElectricField:
         self.corner_value = corner_value
         self.mode = mode
         self.force = force
+        if not (ramp >= 0.0 and np.isfinite(ramp)):
+            raise ValueError(f"electric field: ramp = {ramp!r} must be >= 0 (s)")
+        self.ramp = float(ramp)
         self.amg = amg            # None: the model's numerics.amg
         self.solver = LinearSolver("potential", method="cg", amg=amg or "rs", rtol=1e-8,
                                    extrapolate=True)
         self.last_amax = 0.0
+
+    def field_scale(self, t: float) -> float:
+        """Factor on the electrode values at time t (1 after the ramp)."""
+        if self.ramp <= 0.0 or t >= self.ramp:
+            return 1.0
+        return float(np.sqrt(max(t, 0.0) / self.ramp))
 
     # -- stage 3 ----------------------------------------------------------------------
     def stage(self, model, ctx):
@@ -254,8 +270,12 @@ class ElectricField:
             + info.setup_s
         model.timings["potential_solve"] = model.timings.get("potential_solve", 0.0) \
             + info.solve_s
+        f = self.field_scale(model.time)
         with model.timer("electric_force"):
-            self.fields(model, ctx, phi, (psign, poff))
+            if f == 1.0:
+                self.fields(model, ctx, phi, (psign, poff))
+            else:
+                self.fields(model, ctx, f * phi, (psign, f * poff), scale=f)
         return info
 
     def _corners(self, ctx):
@@ -281,8 +301,10 @@ class ElectricField:
             poff[sel] = 2.0 * self.corner_value
         return psign, poff
 
-    def fields(self, model, ctx, phi, pmap):
-        """E, q and the electric acceleration from a potential ``phi`` (into ctx)."""
+    def fields(self, model, ctx, phi, pmap, scale=1.0):
+        """E, q and the electric acceleration from a potential ``phi`` (into ctx); ``pmap``
+        and ``scale`` are the ghost map and the factor of the electrode values it was
+        solved with."""
         nl = ctx.nl
         n = nl.n
         g = ctx.ghosts
@@ -292,6 +314,8 @@ class ElectricField:
                             ctx.Linv, True)
         E = -gphi
         gsign, goff = g.gradient_map(x, self.bcs)
+        if scale != 1.0:
+            goff = scale * goff
         sel = self._corners(ctx)
         if sel is not None:      # phi_g = 2 c - phi_s(P x) with P the point reflection
             gsign[sel] = 1.0

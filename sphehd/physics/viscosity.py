@@ -29,8 +29,10 @@ Helmholtz system per velocity component, (V rho / dt) v* - V L(v*; mu) = (V rho 
 v_pred, with the velocity ghosts folded in (no-slip, free-slip and moving walls) and the
 operator scaled by the median renormalisation factor of the explicit one (as the implicit
 heat step); solved by CG + AMG through :func:`sphehd.linalg.solve`. It removes the viscous
-bound for ``viscous_form = "hu_adams"``; the extra grad(mu).grad(v)^T term of the full
-forms stays explicit and keeps its bound 0.125 h^2 min(rho)/max(mu).
+bound. With the full forms the grad(mu).grad(v)^T term couples the components and is
+taken implicitly too: one coupled system for all components, solved by GMRES with each
+component's Helmholtz AMG cycle as the block preconditioner (:func:`sphehd.linalg.
+solve_coupled`), so no viscous bound remains either.
 """
 from __future__ import annotations
 
@@ -49,60 +51,102 @@ class Viscosity:
     def acceleration(self, model, ctx):
         nl = ctx.nl
         if model.numerics.viscous_implicit:
-            acc = np.zeros((nl.n, model.dim))
-        else:
-            lap = ops.laplacian(nl.ptr, nl.col, nl.x_all, nl.Fij, ctx.v_all, ctx.vol_all,
-                                ctx.mu_all, nl.n, model.dim, True)
-            acc = lap / ctx.rho_all[: nl.n, None]
-        form = model.numerics.viscous_form
-        # with one viscosity in every phase grad(mu) = 0: the term is skipped
-        if form in ("full", "full_weighted") and len({f.mu for f in model.fluids}) > 1:
-            if form == "full":
-                gmu = ops.gradient(nl.ptr, nl.col, nl.x_all, nl.Fij, ctx.mu_all,
-                                   ctx.vol_all, nl.n, ctx.Linv, True) / ctx.rho_all[:nl.n, None]
-            else:
-                # grad(mu)/rho in the density-weighted pair form of the pressure force
-                # (pair weight 2/(rho_i + rho_j)): with 1/rho_i the term on light particles
-                # next to a heavy viscous phase is ~mu_b/(rho_d h^2) stiff, and Hysing TC2
-                # (density ratio 1000) blew up within 0.14 s at the viscous time step.
-                gmu = ops.weighted_gradient(nl.ptr, nl.col, nl.x_all, nl.Fij,
-                                            ctx.mu_all, ctx.vol_all, 1.0 / ctx.rho_all, nl.n,
-                                            ctx.Linv, True)
-            if ops.max_norm(gmu) > 0:
-                extra = np.zeros_like(acc)
-                for b in range(model.dim):
-                    gvb = ops.gradient(nl.ptr, nl.col, nl.x_all, nl.Fij,
-                                       np.ascontiguousarray(ctx.v_all[:, b]), ctx.vol_all,
-                                       nl.n, ctx.Linv, True)
-                    extra += gvb * gmu[:, b:b + 1]          # (d_a v_b)(d_b mu)/rho
-                acc += extra
+            # both parts are in implicit_step
+            return np.zeros((nl.n, model.dim))
+        lap = ops.laplacian(nl.ptr, nl.col, nl.x_all, nl.Fij, ctx.v_all, ctx.vol_all,
+                            ctx.mu_all, nl.n, model.dim, True)
+        acc = lap / ctx.rho_all[: nl.n, None]
+        gmu = self.grad_mu(model, ctx)
+        if gmu is not None:
+            acc += self.transpose_term(model, ctx, ctx.v_all, gmu)
         return acc
 
+    @staticmethod
+    def grad_mu(model, ctx):
+        """grad(mu)/rho of the full forms (None for ``hu_adams``, for one viscosity in
+        every phase, where grad(mu) = 0, and where it vanishes)."""
+        form = model.numerics.viscous_form
+        if form not in ("full", "full_weighted") or len({f.mu for f in model.fluids}) <= 1:
+            return None
+        nl = ctx.nl
+        if form == "full":
+            gmu = ops.gradient(nl.ptr, nl.col, nl.x_all, nl.Fij, ctx.mu_all,
+                               ctx.vol_all, nl.n, ctx.Linv, True) / ctx.rho_all[:nl.n, None]
+        else:
+            # grad(mu)/rho in the density-weighted pair form of the pressure force
+            # (pair weight 2/(rho_i + rho_j)): with 1/rho_i the term on light particles
+            # next to a heavy viscous phase is ~mu_b/(rho_d h^2) stiff, and Hysing TC2
+            # (density ratio 1000) blew up within 0.14 s at the viscous time step.
+            gmu = ops.weighted_gradient(nl.ptr, nl.col, nl.x_all, nl.Fij,
+                                        ctx.mu_all, ctx.vol_all, 1.0 / ctx.rho_all, nl.n,
+                                        ctx.Linv, True)
+        return gmu if ops.max_norm(gmu) > 0 else None
+
+    @staticmethod
+    def transpose_term(model, ctx, v_all, gmu):
+        """sum_b (d_a v_b) gmu_b: the grad(mu).grad(v)^T part of the full forms, for the
+        velocities ``v_all`` (fluid and ghost particles)."""
+        nl = ctx.nl
+        out = np.zeros((nl.n, model.dim))
+        for b in range(model.dim):
+            gvb = ops.gradient(nl.ptr, nl.col, nl.x_all, nl.Fij,
+                               np.ascontiguousarray(v_all[:, b]), ctx.vol_all,
+                               nl.n, ctx.Linv, True)
+            out += gvb * gmu[:, b:b + 1]          # (d_a v_b)(d_b mu)/rho
+        return out
+
     def implicit_step(self, model, ctx, v_pred, dt):
-        """Backward-Euler viscous step of the predicted velocity; returns (v*, [infos])."""
+        """Backward-Euler viscous step of the predicted velocity; returns (v*, [infos]).
+
+        With ``hu_adams`` (or one viscosity) one SPD system per component. With the full
+        forms the grad(mu).grad(v)^T term couples the components: the step solves
+        (V rho/dt) v - V L(v) - V rho G(v) = (V rho/dt) v_pred for all components at
+        once (GMRES, each component's Helmholtz AMG cycle as the preconditioner), so the
+        full forms have no viscous bound either."""
+        from ..linalg import ParallelMatrix, solve_coupled
         p = model.particles
+        n, dim = v_pred.shape
         diag = p.vol * p.rho / dt
-        out = np.empty_like(v_pred)
-        infos = []
-        for c in range(model.dim):
-            A, extra = ops.backward_euler_system(ctx.nl, ctx.vol_all, ctx.mu_all, ctx.src_all,
-                                                 ctx.vsign[:, c], ctx.voff[:, c], diag,
-                                                 model.dim)
-            b = diag * v_pred[:, c] - extra
-            # one solver for the components: their matrices differ only where the ghost
-            # signs do (free-slip walls), so the hierarchy serves as a preconditioner of each
-            x, info = self.solver.solve(A, b, x0=v_pred[:, c],
-                                        b_scale=float(np.linalg.norm(b)))
-            out[:, c] = x
-            infos.append(info)
-        return out, infos
+        systems = [ops.backward_euler_system(ctx.nl, ctx.vol_all, ctx.mu_all, ctx.src_all,
+                                             ctx.vsign[:, c], ctx.voff[:, c], diag, dim)
+                   for c in range(dim)]
+        gmu = self.grad_mu(model, ctx)
+        if gmu is None:
+            out = np.empty_like(v_pred)
+            infos = []
+            for c, (A, extra) in enumerate(systems):
+                b = diag * v_pred[:, c] - extra
+                # one solver for the components: their matrices differ only where the
+                # ghost signs do (free-slip walls), so the hierarchy serves each
+                x, info = self.solver.solve(A, b, x0=v_pred[:, c],
+                                            b_scale=float(np.linalg.norm(b)))
+                out[:, c] = x
+                infos.append(info)
+            return out, infos
+        g = ctx.ghosts
+        vrho = p.vol * p.rho
+        zeros_g = np.zeros_like(ctx.voff)
+        ops_A = [ParallelMatrix(A) for A, _ in systems]
+
+        def ext(u, off):
+            return g.extend(u, ctx.vsign, off)
+
+        def apply(u):
+            U = u.reshape(dim, n).T
+            G = self.transpose_term(model, ctx, ext(np.ascontiguousarray(U), zeros_g), gmu)
+            return np.concatenate([ops_A[c].matvec(np.ascontiguousarray(U[:, c]))
+                                   - vrho * G[:, c] for c in range(dim)])
+
+        G0 = self.transpose_term(model, ctx, ext(np.zeros_like(v_pred), ctx.voff), gmu)
+        b = np.concatenate([diag * v_pred[:, c] - systems[c][1] + vrho * G0[:, c]
+                            for c in range(dim)])
+        x, info = solve_coupled(apply, systems[0][0], b, v_pred.T.ravel().copy(),
+                                self.solver, b_scale=float(np.linalg.norm(b)))
+        return np.ascontiguousarray(x.reshape(dim, n).T), [info]
 
     def max_dt(self, model):
         if model.numerics.viscous_implicit:
-            if model.numerics.viscous_form == "hu_adams" or len(model.fluids) == 1:
-                return np.inf, "viscous"
-            return model.numerics.c_visc * model.h**2 * min(f.rho for f in model.fluids) / \
-                max(f.mu for f in model.fluids), "viscous(explicit part)"
+            return np.inf, "viscous"
         mu = model.prop("mu")
         rho = model.particles.rho if model.particles.rho.any() else model.prop("rho")
         pos = mu > 0
