@@ -107,7 +107,7 @@ def coupled(args):
     if not runs:
         res = args.resolution or 40
         out = Path(args.out or f"runs/droplet_ehd-tc{args.tc_case}-{res}")
-        run_case("ehd_tc", {"case": args.tc_case, "resolution": res,
+        run_case("ehd_tc", {"variant": args.tc_case, "resolution": res,
                             "t_end": args.t_end or 1.0}, out=out, overwrite=True,
                  snapshot_dt=args.snapshot_dt)
         runs = [out]

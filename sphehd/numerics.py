@@ -66,6 +66,9 @@ class Numerics:
     viscous_implicit: bool = param(False, doc="backward-Euler viscous step, the full forms' "
                                               "grad(mu).grad(v)^T term included "
                                               "(physics/viscosity.py): no viscous bound")
+    viscous_theta: float = param(1.0, low=0.5, high=1.0,
+                                 doc="weight of the implicit viscous step (theta scheme): "
+                                     "1 backward Euler, 0.5 Crank-Nicolson")
     heat_implicit: bool = param(False, doc="backward-Euler heat conduction (no thermal "
                                            "time-step bound; physics/heat.py)")
     wall_projection: str = param("adjoint", choices=("adjoint", "consistent"),

@@ -521,12 +521,15 @@ def assemble_laplacian(ptr, col, Fij, vol_all, a_all, src_all, sign_all, offset_
 
 
 def backward_euler_system(nl, vol_all, a_all, src_all, ghost_sign, ghost_offset, diag, dim):
-    """(A, extra) of the backward-Euler Helmholtz system diag f - V L(f; a) = rhs with the
-    ghosts of ``f`` (per-ghost ``ghost_sign``, ``ghost_offset``) folded in: A is SPD and the
-    caller's right-hand side is ``diag * f_old - extra``. The operator is scaled by the
-    median of the explicit operator's renormalisation factors (:func:`moment_ratio`), one
-    number so that A stays symmetric (without it the implicit diffusion was 0.8 % slow).
-    Used by the implicit heat and viscous steps."""
+    """(A, extra, d) of the backward-Euler Helmholtz system diag f - V L(f; a) = rhs with
+    the ghosts of ``f`` (per-ghost ``ghost_sign``, ``ghost_offset``) folded in and L
+    renormalised row by row as the explicit :func:`laplacian` (``normalize``): row i,
+    divided by its renormalisation factor s_i (:func:`moment_ratio`), reads
+    (diag_i / s_i) f_i - K_i f = rhs_i / s_i with K the symmetric unnormalised operator,
+    so A = K + diag(d), d = diag / s, is SPD and the caller's right-hand side is
+    ``d * f_old - extra``. (A single median factor instead left the implicit viscous
+    step 11 % off the explicit one in D at t = 1 s on V8 at 40, where the drop sits on
+    rings; session 7.) Used by the implicit heat and viscous steps."""
     import scipy.sparse as sp
 
     from .linalg import csr_from_arrays
@@ -536,9 +539,9 @@ def backward_euler_system(nl, vol_all, a_all, src_all, ghost_sign, ghost_offset,
     data, indices, indptr, extra = assemble_laplacian(nl.ptr, nl.col, nl.Fij, vol_all,
                                                       a_all, src_all, sign_all, off_all, n,
                                                       cache=nl.patterns)
-    scale = float(np.median(moment_ratio(nl.ptr, nl.col, nl.x_all, nl.Fij, vol_all, n, dim)))
-    A = csr_from_arrays(data * scale, indices, indptr, n) + sp.diags(diag, format="csr")
-    return A, extra * scale
+    d = diag / moment_ratio(nl.ptr, nl.col, nl.x_all, nl.Fij, vol_all, n, dim)
+    A = csr_from_arrays(data, indices, indptr, n) + sp.diags(d, format="csr")
+    return A, extra, d
 
 
 @njit(parallel=True, cache=True)

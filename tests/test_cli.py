@@ -136,3 +136,15 @@ def test_bench_peer_missing_paths_are_named_errors(tmp_path, capsys):
     assert main(["bench", "--peer", "pysph", "--peer-dir", str(tmp_path),
                  "--peer-python", str(tmp_path / "nope")]) == 2
     assert "--peer-python" in capsys.readouterr().err
+
+
+def test_ehd_tc_takes_the_contract_name_variant():
+    """The issue names V8's parameter ``variant``; ``case`` stays as the older name, and
+    a disagreement between the two is a named error."""
+    from sphehd.cases import ehd_tc
+    from sphehd.params import resolve
+    assert resolve(ehd_tc.Params, {"variant": 3}).which == 3
+    assert resolve(ehd_tc.Params, {"case": 2}).which == 2
+    assert resolve(ehd_tc.Params, {"variant": 2, "case": 2}).which == 2
+    with pytest.raises(ConfigError, match="variant"):
+        resolve(ehd_tc.Params, {"variant": 2, "case": 3})

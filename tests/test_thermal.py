@@ -99,29 +99,33 @@ def test_ehd_tc_runs_and_carries_all_fields(tmp_path):
 NET_FORCE_32 = 0.0106     # measured 7.05e-3 at 32 (2.9e-3 at 48, 1.5e-3 at 64)
 
 
-@pytest.mark.parametrize("implicit", [False, True])
-def test_poiseuille_start_up_explicit_and_implicit_viscosity(implicit):
+@pytest.mark.parametrize("implicit,theta", [(False, 1.0), (True, 1.0), (True, 0.5)])
+def test_poiseuille_start_up_explicit_and_implicit_viscosity(implicit, theta):
     """The backward-Euler viscous step reproduces the Poiseuille start-up (series solution),
     at 4x the explicit step for the implicit run; measured l2 errors at t = 0.3 s 0.41 %
     (explicit, resolution 20, 427 steps) and 0.25 % (implicit, dt_max = 4 x the viscous
-    bound, 107 steps)."""
+    bound, 107 steps; backward Euler's lag offsets part of the spatial error: Crank-
+    Nicolson, closer to the explicit run in time, gives 0.37 %)."""
     over = {"resolution": 20, "t_end": 0.3}
     if implicit:
         from sphehd.cases import poiseuille
         from sphehd.params import resolve
         sim = poiseuille.build(resolve(poiseuille.Params, {"resolution": 20}))
         dt_visc = sim.model.stable_dt()[0]
-        over.update(viscous_implicit=True, viscous_form="hu_adams", dt_max=4 * dt_visc)
+        over.update(viscous_implicit=True, viscous_form="hu_adams", dt_max=4 * dt_visc,
+                    viscous_theta=theta)
     res = run_case("poiseuille", over, write=False, quiet=True)
     assert res["status"] == "ok", res["reason"]
     m = res["metrics"]
-    assert m["l2_error"] < (POIS_IMPLICIT if implicit else POIS_EXPLICIT), m
+    bound = POIS_EXPLICIT if not implicit else POIS_IMPLICIT if theta == 1.0 else POIS_CN
+    assert m["l2_error"] < bound, m
     if implicit:
         assert res["steps"] <= 0.3 / (4 * dt_visc) + 2
 
 
 POIS_EXPLICIT = 0.0062
 POIS_IMPLICIT = 0.0037
+POIS_CN = 0.0045      # measured 0.374 % (Crank-Nicolson, dt_max = 4 x the viscous bound)
 
 
 def _viscous_drop(form, implicit, mu_d=0.5, n=24):

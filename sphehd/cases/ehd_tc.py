@@ -6,7 +6,7 @@ rho_b 500, mu_b 0.24; k and cp of V7 (the thesis does not state them); gamma =
 top wall, 290 K on the bottom one, insulated sides, T = 290 K everywhere at t = 0;
 free-slip sides, no-slip top and bottom; potential 0.04 V on the top wall (``field =
 "vertical"``) or on the right wall (``"horizontal"``), 0 V on the other three, the corner
-ghosts taking the 0 V walls' value. Cases (``case``; eps_b, cond_b, eps_d, cond_d):
+ghosts taking the 0 V walls' value. Cases (``variant``, or ``case``; eps_b, cond_b, eps_d, cond_d):
 1 (vertical; 1, 50, 0.5, 150), 2 (horizontal; same), 3 (vertical; 0.5, 150, 1, 50).
 Terms in SPEC 5's order: heat, potential/field/force, viscosity, capillary (gamma(T)),
 Marangoni. Reference length: the box side (``resolution``; the thesis used 120).
@@ -60,6 +60,8 @@ CASES = {1: ("vertical", 1.0, 50.0, 0.5, 150.0),
 @dataclass(frozen=True)
 class Params:
     case: int = param(1, low=1, high=3, doc="thesis case 1, 2 or 3")
+    variant: int = param(0, low=0, high=3, doc="the same as case, under the name of the "
+                                               "issue's contract (0: take case)")
     resolution: int = param(120, low=16, high=4000, doc="particles across the box side")
     t_end: float = param(4.0, unit="s", low=0.0, low_open=True, doc="end time")
     L: float = param(0.04, unit="m", low=0.0, low_open=True, doc="box side")
@@ -70,7 +72,15 @@ class Params:
     gamma0: float = param(0.05, unit="N/m", low=0.0, low_open=True, doc="gamma at T0 = 290 K")
     gamma_T: float = param(-0.002, unit="N/(m K)", doc="d gamma / dT")
 
+    @property
+    def which(self) -> int:
+        """The case to run: ``variant`` if given, else ``case``."""
+        return self.variant or self.case
+
     def validate(self):
+        if self.variant and self.case != 1 and self.variant != self.case:
+            raise ConfigError(f"parameters 'variant' = {self.variant} and 'case' = "
+                              f"{self.case} disagree: give one of them")
         if self.resolution * self.R_drop / self.L < 4:
             raise ConfigError("parameter 'resolution': the drop radius must span at least 4 "
                               f"particles (R/dx = {self.resolution * self.R_drop / self.L:.3g})")
@@ -103,7 +113,7 @@ numerics_overrides.__doc__ = SLOW_FLOW_SHIFT_REASON
 def build(p: Params, numerics=None) -> Simulation:
     from ..numerics import Numerics
     numerics = numerics or Numerics()
-    field, eps_b, cond_b, eps_d, cond_d = CASES[p.case]
+    field, eps_b, cond_b, eps_d, cond_d = CASES[p.which]
     L = p.L
     dx = L / p.resolution
     c = np.array([L / 2, L / 2])
@@ -145,7 +155,7 @@ def build(p: Params, numerics=None) -> Simulation:
 
 def reference(p: Params) -> dict:
     return {"thesis_shape": {1: "prolate", 2: "prolate (along the horizontal field)",
-                             3: "oblate, toward break-up"}[p.case],
+                             3: "oblate, toward break-up"}[p.which],
             "thesis_direction": "toward_cold", "t_reached": p.t_end}
 
 

@@ -11,9 +11,10 @@ Neumann (insulated).
   (exact for quadratic fields on a lattice), stable for dt <= c_visc h^2 min(rho cp / k)
   (SPEC 5, the thermal bound).
 * Implicit (``implicit=True``): backward Euler, (V rho cp / dt) T^(n+1) - V L(T^(n+1)) =
-  (V rho cp / dt) T^n (the operator scaled by the median renormalisation factor of the
-  explicit one, a single number so the matrix stays symmetric; without it the diffusion
-  was 0.8 % slow), an SPD Helmholtz system solved by CG + AMG through
+  (V rho cp / dt) T^n with the operator renormalised row by row as the explicit one
+  (each row divided by its factor keeps the matrix symmetric:
+  :func:`sphehd.operators.backward_euler_system`; without it the diffusion was 0.8 %
+  slow), an SPD Helmholtz system solved by CG + AMG through
   :func:`sphehd.linalg.solve` (SPEC 5: in V7-V8 the thermal bound can sit below the
   capillary one); no time-step bound.
 
@@ -63,9 +64,9 @@ class HeatConduction:
                 T_new = T + dt * lap / rhocp
             else:
                 diag = p.vol * rhocp / dt
-                A, extra = ops.backward_euler_system(nl, ctx.vol_all, k_all, ctx.src_all, sgn,
-                                                     off, diag, model.dim)
-                b = diag * T - extra
+                A, extra, d = ops.backward_euler_system(nl, ctx.vol_all, k_all, ctx.src_all,
+                                                        sgn, off, diag, model.dim)
+                b = d * T - extra
                 T_new, info = self.solver.solve(A, b, x0=T, b_scale=float(np.linalg.norm(b)))
         if not np.all(np.isfinite(T_new)):
             from ..errors import SimulationError

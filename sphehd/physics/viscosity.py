@@ -24,12 +24,13 @@ only where mu varies (SPEC 2 asks to measure both on Hysing TC1).
 
 Time-step bound (SPEC 5): dt <= 0.125 h^2 min(rho/mu) (Morris, Fox & Zhu 1997).
 
-``numerics.viscous_implicit``: the div(mu grad v) part is taken by backward Euler, one SPD
-Helmholtz system per velocity component, (V rho / dt) v* - V L(v*; mu) = (V rho / dt)
-v_pred, with the velocity ghosts folded in (no-slip, free-slip and moving walls) and the
-operator scaled by the median renormalisation factor of the explicit one (as the implicit
-heat step); solved by CG + AMG through :func:`sphehd.linalg.solve`. It removes the viscous
-bound. With the full forms the grad(mu).grad(v)^T term couples the components and is
+``numerics.viscous_implicit``: the viscous term is taken by backward Euler (or the theta
+scheme, ``numerics.viscous_theta``; 0.5 is Crank-Nicolson), one SPD Helmholtz system
+per velocity component, (V rho / dt) v* - V L(v*; mu) = (V rho / dt) v_pred, with the
+velocity ghosts folded in (no-slip, free-slip and moving walls) and the operator
+renormalised row by row as the explicit one
+(:func:`sphehd.operators.backward_euler_system`, as the implicit heat step); solved by
+CG + AMG through :func:`sphehd.linalg.solve`. It removes the viscous bound. With the full forms the grad(mu).grad(v)^T term couples the components and is
 taken implicitly too: one coupled system for all components, solved by GMRES with each
 component's Helmholtz AMG cycle as the block preconditioner (:func:`sphehd.linalg.
 solve_coupled`), so no viscous bound remains either.
@@ -50,16 +51,19 @@ class Viscosity:
 
     def acceleration(self, model, ctx):
         nl = ctx.nl
+        weight = 1.0
         if model.numerics.viscous_implicit:
-            # both parts are in implicit_step
-            return np.zeros((nl.n, model.dim))
+            # implicit_step takes the weight theta at the new velocity, this the rest
+            weight = 1.0 - model.numerics.viscous_theta
+            if weight == 0.0:
+                return np.zeros((nl.n, model.dim))
         lap = ops.laplacian(nl.ptr, nl.col, nl.x_all, nl.Fij, ctx.v_all, ctx.vol_all,
                             ctx.mu_all, nl.n, model.dim, True)
         acc = lap / ctx.rho_all[: nl.n, None]
         gmu = self.grad_mu(model, ctx)
         if gmu is not None:
             acc += self.transpose_term(model, ctx, ctx.v_all, gmu)
-        return acc
+        return weight * acc
 
     @staticmethod
     def grad_mu(model, ctx):
@@ -102,8 +106,13 @@ class Viscosity:
         forms the grad(mu).grad(v)^T term couples the components: the step solves
         (V rho/dt) v - V L(v) - V rho G(v) = (V rho/dt) v_pred for all components at
         once (GMRES, each component's Helmholtz AMG cycle as the preconditioner), so the
-        full forms have no viscous bound either."""
+        full forms have no viscous bound either.
+
+        With ``numerics.viscous_theta`` = theta < 1 (0.5: Crank-Nicolson) the term is
+        split as theta at v* and 1 - theta at v^n (the latter in :meth:`acceleration`):
+        divided by theta, the implicit part is this step with dt replaced by theta dt."""
         from ..linalg import ParallelMatrix, solve_coupled
+        dt = model.numerics.viscous_theta * dt
         p = model.particles
         n, dim = v_pred.shape
         diag = p.vol * p.rho / dt
@@ -114,8 +123,8 @@ class Viscosity:
         if gmu is None:
             out = np.empty_like(v_pred)
             infos = []
-            for c, (A, extra) in enumerate(systems):
-                b = diag * v_pred[:, c] - extra
+            for c, (A, extra, d) in enumerate(systems):
+                b = d * v_pred[:, c] - extra
                 # one solver for the components: their matrices differ only where the
                 # ghost signs do (free-slip walls), so the hierarchy serves each
                 x, info = self.solver.solve(A, b, x0=v_pred[:, c],
@@ -124,9 +133,11 @@ class Viscosity:
                 infos.append(info)
             return out, infos
         g = ctx.ghosts
-        vrho = p.vol * p.rho
+        # rows divided by their renormalisation factors (see ops.backward_euler_system):
+        # d = diag / s, so V rho / s = d dt
+        vrho = [d * dt for _, _, d in systems]
         zeros_g = np.zeros_like(ctx.voff)
-        ops_A = [ParallelMatrix(A) for A, _ in systems]
+        ops_A = [ParallelMatrix(A) for A, _, _ in systems]
 
         def ext(u, off):
             return g.extend(u, ctx.vsign, off)
@@ -135,10 +146,10 @@ class Viscosity:
             U = u.reshape(dim, n).T
             G = self.transpose_term(model, ctx, ext(np.ascontiguousarray(U), zeros_g), gmu)
             return np.concatenate([ops_A[c].matvec(np.ascontiguousarray(U[:, c]))
-                                   - vrho * G[:, c] for c in range(dim)])
+                                   - vrho[c] * G[:, c] for c in range(dim)])
 
         G0 = self.transpose_term(model, ctx, ext(np.zeros_like(v_pred), ctx.voff), gmu)
-        b = np.concatenate([diag * v_pred[:, c] - systems[c][1] + vrho * G0[:, c]
+        b = np.concatenate([systems[c][2] * v_pred[:, c] - systems[c][1] + vrho[c] * G0[:, c]
                             for c in range(dim)])
         x, info = solve_coupled(apply, systems[0][0], b, v_pred.T.ravel().copy(),
                                 self.solver, b_scale=float(np.linalg.norm(b)))
