@@ -241,6 +241,32 @@ def test_D_before_drift_stops_at_the_drift_limit():
     assert np.isnan(got["t_drift"]) and abs(got["D_before_drift"] - 0.3) < 1e-12
 
 
+def test_steady_test_waits_for_two_periods_after_the_ramp():
+    """SPEC V3's steady test starts at 3 T2, or at the ramp's end plus 2 T2 when the field
+    is ramped over longer than one period; a flat series passes after that, a series
+    ringing by 3 % does not."""
+    from types import SimpleNamespace
+
+    from sphehd.cases.ehd_drop import steady_test
+    T2 = 40.0
+    t = np.linspace(0.0, 300.0, 1201)
+
+    def sim_at(time, ramp, D):
+        sel = t <= time
+        s = {"t": t[sel], "D": D[sel], "centroid_x": np.full(sel.sum(), 2.0),
+             "centroid_y": np.full(sel.sum(), 2.0)}
+        return SimpleNamespace(params=SimpleNamespace(ramp_periods=ramp, R_drop=0.5),
+                               model=SimpleNamespace(time=time), T2=T2, center=(2.0, 2.0),
+                               t_steady=None, series_arrays=lambda: s)
+    flat = np.full_like(t, 0.06)
+    assert steady_test(sim_at(125.0, 0.0, flat))
+    assert not steady_test(sim_at(115.0, 0.0, flat))
+    assert not steady_test(sim_at(155.0, 2.0, flat))       # needs 4 T2 = 160 s
+    assert steady_test(sim_at(165.0, 2.0, flat))
+    ringing = 0.06 * (1.0 + 0.015 * np.sin(2 * np.pi * t / T2))
+    assert not steady_test(sim_at(250.0, 0.0, ringing))
+
+
 def test_ehd_drop_sd5_40_runs_to_300_s():
     # Issue 8 item 5, the CI-sized SD5 run. Measured (session 6): status ok at t = 300 s
     # (2,605 steps, 40 s on one thread), area drift +0.13 %, D_before_drift -0.356 (5
