@@ -4,7 +4,8 @@ finished ``sphehd run ehd_drop`` folders.
     python examples/ehd_shapes.py runs/sd1-120 runs/sd2-120 ... --out docs/figures/ehd_shapes.png
 
 Each panel: the C = 0.5 interface (red), the initial circle (dashed), streamlines of the
-final velocity, and D against the Basilisk reference.
+final velocity, and D against the Basilisk reference (D_before_drift for a drop that
+drifted sideways; the panel still shows its final state).
 """
 import argparse
 from pathlib import Path
@@ -43,8 +44,11 @@ def main():
         ax.set_yticks([])
         m = met["metrics"] or {}
         ref = met["reference"].get("D_basilisk")
+        drifted = np.isfinite(m.get("t_drift", np.nan))
+        # a drop that drifted to a wall (R < S, SPEC V3) is measured before the drift
+        key, label = ("D_before_drift", "D before drift") if drifted else ("D", "D")
         title = f"{met['params']['preset'].upper()} ({met['params']['resolution']})  " \
-            f"D = {m.get('D', float('nan')):.3f}" \
+            f"{label} = {m.get(key, float('nan')):.3f}" \
             if met["status"] == "ok" else \
             f"{met['params']['preset'].upper()} failed at t = {met['sim_time']:.0f} s"
         if ref:
