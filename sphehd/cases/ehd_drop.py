@@ -18,8 +18,9 @@ section 9 (gamma = 1 N/m for SD1-SD4, 3 N/m for SD5); explicit ``eps_d``, ``cond
 T2 (the default 0 is the step field of SPEC V3 and Basilisk). Measured on SD1 at 240
 (session 7): with a ramp of one T2 the peak-to-peak of D over the second and third
 periods (t = 42-83 s and 83-124 s) falls from 0.0327 and 0.0122 to 0.0084 and 0.0066,
-but what is left decays only by a factor 0.8 per period (the circulation builds up on
-the viscous time a^2 rho / mu = 250 s), so the steady test is not passed sooner. The
+but what is left decays only by a factor 0.8 per period, so the steady test is not
+passed sooner. (The step field's ringing is physical: Basilisk's SD1 series rings the
+same way and is steady by the test only from about t = 220 s.) The
 steady test starts at the later of 3 T2 and the ramp's end plus 2 T2.
 
 Runs until D is steady by SPEC V3's test (t >= 3 T2, T2 = 2 pi sqrt((rho_d + rho_b) a^3 /
