@@ -190,3 +190,25 @@ def test_vcycle_arrays_round_trip_bitwise():
     x1, i1 = s.solve(A, b)
     x2, i2 = s2.solve(A, b)
     assert np.array_equal(x1, x2) and i1.iterations == i2.iterations and not i2.rebuilt
+
+
+def test_coupled_block_solve_converges_and_fails_by_name():
+    """Two Helmholtz blocks tied by a nonsymmetric coupling (as the full viscous step):
+    GMRES with the block AMG preconditioner solves it; a tolerance it cannot reach in
+    its iteration budget is a SolverError that names the system."""
+    from sphehd.linalg import solve_coupled
+    A = (poisson2d(20) + 0.5 * sp.eye(400)).tocsr()
+    n = A.shape[0]
+    C = sp.random(n, n, density=0.01, random_state=1, format="csr") * 0.3
+
+    def apply(u):
+        return np.concatenate([A @ u[:n] + C @ u[n:], A @ u[n:] - C.T @ u[:n] + C @ u[:n]])
+    x_true = np.random.default_rng(2).random(2 * n)
+    b = apply(x_true)
+    s = LinearSolver("coupled", method="cg", rtol=1e-10)
+    x, info = solve_coupled(apply, A, b, np.zeros(2 * n), s, b_scale=float(np.linalg.norm(b)))
+    assert np.linalg.norm(x - x_true) / np.linalg.norm(x_true) < 1e-7
+    assert 0 < info.iterations < 60 and info.residual < 1e-9
+    tight = LinearSolver("coupled", method="cg", rtol=1e-15, maxiter=2)
+    with pytest.raises(SolverError, match="coupled.*did not converge"):
+        solve_coupled(apply, A, b, np.zeros(2 * n), tight, restart=1)
