@@ -77,6 +77,9 @@ def main(argv=None):
         run = sphehd.load(rd)
         s, met = run["series"], run["metrics"]
         lab = f"sphehd {met['params']['resolution']}"
+        c_cap = (met.get("numerics") or {}).get("c_cap", 0.5)
+        if c_cap != 0.5:
+            lab += f", C_cap {c_cap:g}"
         if met["status"] != "ok":
             lab += " (failed)"
         elif met["metrics"]:
