@@ -527,9 +527,10 @@ def backward_euler_system(nl, vol_all, a_all, src_all, ghost_sign, ghost_offset,
     divided by its renormalisation factor s_i (:func:`moment_ratio`), reads
     (diag_i / s_i) f_i - K_i f = rhs_i / s_i with K the symmetric unnormalised operator,
     so A = K + diag(d), d = diag / s, is SPD and the caller's right-hand side is
-    ``d * f_old - extra``. (A single median factor instead left the implicit viscous
-    step 11 % off the explicit one in D at t = 1 s on V8 at 40, where the drop sits on
-    rings; session 7.) Used by the implicit heat and viscous steps."""
+    ``d * f_old - extra``. (Measured on V8 at 40, D at t = 1 s with the implicit viscous
+    step at the explicit run's dt: 0.0126 with one median factor for all rows, 0.0131
+    with the row factors, 0.0141 explicit; the rest is backward Euler's lag. Session 7.)
+    Used by the implicit heat and viscous steps."""
     import scipy.sparse as sp
 
     from .linalg import csr_from_arrays
