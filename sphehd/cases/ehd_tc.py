@@ -7,7 +7,8 @@ top wall, 290 K on the bottom one, insulated sides, T = 290 K everywhere at t = 
 free-slip sides, no-slip top and bottom; potential 0.04 V on the top wall (``field =
 "vertical"``) or on the right wall (``"horizontal"``), 0 V on the other three, the corner
 ghosts taking the 0 V walls' value. Cases (``variant``, or ``case``; eps_b, cond_b,
-eps_d, cond_d): 1 (vertical; 1, 50, 0.5, 150), 2 (horizontal; same), 3 (vertical; 0.5, 150, 1, 50).
+eps_d, cond_d): 1 (vertical; 1, 50, 0.5, 150), 2 (horizontal; same), 3 (vertical; 0.5,
+150, 1, 50).
 Terms in SPEC 5's order: heat, potential/field/force, viscosity, capillary (gamma(T)),
 Marangoni. Reference length: the box side (``resolution``; the thesis used 120).
 
