@@ -38,7 +38,7 @@ class Simulation:
         self.wall_s = 0.0
         self.stopped_by = None
         self.progress = None        # object with update(t) and close(), e.g. a tqdm bar
-        self._interrupted = False
+        self._interrupted = None      # name of the signal that asked to stop
         self.dt_first = None
         self.dt_floor = 1e-3       # stop when dt falls below this fraction of the first dt
         self.speed_jump = 20.0     # stop when max |v| jumps above this multiple of its
@@ -102,9 +102,7 @@ class Simulation:
         try:
             while not self.done():
                 if self._interrupted:
-                    name = self._interrupted if isinstance(self._interrupted, str) \
-                        else "SIGINT"
-                    self._interrupted = False
+                    name, self._interrupted = self._interrupted, None
                     raise KeyboardInterrupt(f"{name} at step {m.step_count}, "
                                             f"t = {m.time:.6g} s")
                 dt, limiter = m.stable_dt()
