@@ -75,6 +75,10 @@ class Viscosity:
         form = model.numerics.viscous_form
         if form not in ("full", "full_weighted") or len({f.mu for f in model.fluids}) <= 1:
             return None
+        # once per step: Crank-Nicolson asks for it in acceleration and implicit_step
+        cached = getattr(ctx, "grad_mu_cache", None)
+        if cached is not None:
+            return cached[0]
         nl = ctx.nl
         if form == "full":
             gmu = ops.gradient(nl.ptr, nl.col, nl.x_all, nl.Fij, ctx.mu_all,
@@ -87,7 +91,9 @@ class Viscosity:
             gmu = ops.weighted_gradient(nl.ptr, nl.col, nl.x_all, nl.Fij,
                                         ctx.mu_all, ctx.vol_all, 1.0 / ctx.rho_all, nl.n,
                                         ctx.Linv, True)
-        return gmu if ops.max_norm(gmu) > 0 else None
+        gmu = gmu if ops.max_norm(gmu) > 0 else None
+        ctx.grad_mu_cache = (gmu,)
+        return gmu
 
     @staticmethod
     def transpose_term(model, ctx, v_all, gmu):
