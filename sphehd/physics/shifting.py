@@ -97,12 +97,19 @@ def _shift_correct_2d(ptr, col, x_all, Fij, F, vol_all, n, Linv, dr):
 
 
 @njit(parallel=True, cache=True)
-def next_to_other_phase(ptr, col, x_all, phase_all, n, dist):
-    """True for particles with a particle of the other phase closer than ``dist``."""
+def next_to_other_phase(ptr, col, x_all, phase_all, n, dist, rows):
+    """True for the particles of ``rows`` (a boolean mask) with a particle of the other
+    phase closer than ``dist``; False elsewhere. The phase test comes first, so the
+    distance is computed only for mixed pairs (with the mask of the reliable band: 2.4
+    -> 0.07 ms against testing the distance of every pair of every row, SD1 at 240)."""
     out = np.zeros(n, dtype=np.bool_)
+    d2 = dist * dist
     for i in prange(n):
+        if not rows[i]:
+            continue
+        ph = phase_all[i]
         for k in range(ptr[i], ptr[i + 1]):
-            if ops.pair_r2(x_all, i, col[k]) < dist * dist and phase_all[col[k]] != phase_all[i]:
+            if phase_all[col[k]] != ph and ops.pair_r2(x_all, i, col[k]) < d2:
                 out[i] = True
                 break
     return out
@@ -115,9 +122,8 @@ def tangential_near_interface(ctx, dr, model=None):
     rel = ctx.reliable
     if model is not None and model.numerics.interface_shift_band == "contact":
         nl = ctx.nl
-        near = next_to_other_phase(nl.ptr, nl.col, nl.x_all, model.particles.phase[ctx.src_all],
-                                   nl.n, model.numerics.interface_contact * model.dx)
-        rel = rel & near
+        rel = next_to_other_phase(nl.ptr, nl.col, nl.x_all, model.particles.phase[ctx.src_all],
+                                  nl.n, model.numerics.interface_contact * model.dx, rel)
     nh = ctx.nhat[rel]
     d = dr[rel]
     dr = dr.copy()
