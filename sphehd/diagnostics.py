@@ -110,6 +110,23 @@ def colour_grid(model, spacing=None, pad=0.0, window=None):
     return xs, ys, C.reshape(X.shape)
 
 
+def shepard_at(x, values, points, h, kernel="wendland"):
+    """Shepard average sum_j W(|p - x_j|) f_j / sum_j W of particle ``values`` (n, ...) at
+    ``points`` (m, dim), support 2h; NaN where no particle is within reach."""
+    x = np.asarray(x, float)
+    points = np.atleast_2d(np.asarray(points, float))
+    values = np.asarray(values, float)
+    D = cKDTree(points).sparse_distance_matrix(cKDTree(x), 2.0 * h, output_type="coo_matrix")
+    wv = kernel_w_np(D.data, h, x.shape[1], kernel) if D.nnz else np.zeros(0)
+    den = np.bincount(D.row, wv, minlength=points.shape[0])
+    flat = values.reshape(values.shape[0], -1)
+    num = np.stack([np.bincount(D.row, wv * flat[D.col, c], minlength=points.shape[0])
+                    for c in range(flat.shape[1])], axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        out = np.where(den[:, None] > 0, num / den[:, None], np.nan)
+    return out.reshape((points.shape[0],) + values.shape[1:])
+
+
 def contour(model, level=0.5, spacing=None, window="drop"):
     """Closed lines of the C = level contour, a list of (m, 2) arrays; ``window="drop"``
     evaluates the colour only around the drop particles, ``None`` over the whole box."""

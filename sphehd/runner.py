@@ -280,6 +280,8 @@ def _finish(mod, case, sim, params, numerics, outdir, meta, t0, quiet, write):
         write_final_snapshot(outdir / "final.npz", sim, {"case": case, **as_dict(params)})
         if getattr(sim, "contours", None):
             write_contours(outdir / "contours.npz", sim.contours)
+        for name, table in (getattr(sim, "tables", None) or {}).items():
+            write_series_csv(outdir / name, table)     # e.g. ehd_drop's profiles.csv
         write_json(outdir / "metrics.json", result)
     if not quiet:
         print(summary(result))

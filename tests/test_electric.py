@@ -180,6 +180,7 @@ def test_ehd_drop_short_run_deforms_the_right_way():
         D_last = res["_sim"].series["D"][-1]
         assert sign * D_last > bound, (preset, D_last)
         assert m["circulation"] == circ
+        assert m["circulation_inner_ratio"] > 0     # the drop's interior turns as Stokes's
         assert abs(m["area_drift"]) < 5e-3
 
 

@@ -45,3 +45,18 @@ def test_bubble_breakup_figure_from_a_run(tmp_path):
     png = tmp_path / "bb.png"
     bubble_breakup.main(["--run", str(rd), "--out", str(png)])
     assert png.stat().st_size > 10000
+
+
+def test_ehd_circulation_figure_from_a_run(tmp_path):
+    # SPEC V4's profile figure from a run folder: the runner wrote profiles.csv
+    from sphehd.runner import run_case
+    sys.path.insert(0, str(ROOT / "examples"))
+    import ehd_circulation
+    rd = tmp_path / "sd4"
+    run_case("ehd_drop", {"preset": "sd4", "E0": 0.25, "resolution": 32, "t_end": 2.0,
+                          "steady_stop": False}, out=rd, quiet=True)
+    cols = (rd / "profiles.csv").read_text().splitlines()[0].split(",")
+    assert {"rho", "vr_0", "vt_45", "vr_0_stokes", "vt_45_stokes"} <= set(cols)
+    png = tmp_path / "circ.png"
+    ehd_circulation.main([str(rd), "--out", str(png)])
+    assert png.stat().st_size > 10000

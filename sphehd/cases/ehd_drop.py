@@ -37,7 +37,10 @@ u_theta = c sin 2 theta over the particles within dx of r = a), ``u_theta_45_the
 (= -U of SPEC V4), ``circulation`` ("equator_to_pole" when c < 0),
 ``oscillation_period`` (mean time between maxima of D; reference T2), ``t_drift`` and
 ``D_before_drift`` (the mean of D over the last T2 before the centroid first drifts
-half a radius: the R < S drops drift sideways, SPEC V3). ``E0 = 0`` with an
+half a radius: the R < S drops drift sideways, SPEC V3), ``circulation_inner_ratio``
+(the circulation inside the drop against SPEC V4's Stokes flow, away from the smeared
+interface: :func:`_profile_metrics`); SPEC V4's profiles of the final state (v_r along
+theta = 0, v_theta along 45 degrees, with the Stokes values) go to profiles.csv. ``E0 = 0`` with an
 initial deformation ``D0`` (area-preserving ellipse) is the free capillary oscillation. The series D(t),
 D_moments(t), centroid and u_theta_45(t) go to series.csv.
 
@@ -221,6 +224,69 @@ def surface_u_theta(model, center, a):
     return float(np.dot(ut, s2) / den) if den > 0 else 0.0
 
 
+def circulation_profiles(x, v, center, a, h, U, rho_max=1.5, n=31):
+    """SPEC V4's profiles from particle positions ``x`` and velocities ``v``: v_r along
+    theta = 0 (the field axis) and v_theta along theta = 45 degrees, for r/a = rho in
+    (0, ``rho_max``], interpolated by a Shepard average with the Wendland C2 kernel
+    (support 2h). The four rays theta + k pi/2 are averaged with the signs of cos 2 theta
+    (v_r) and sin 2 theta (v_theta), which the 2D circulation has. Also v_theta at 0 and
+    v_r at 45 degrees, zero in theory, and the Stokes values of SPEC V4
+    (:func:`sphehd.analytical.circulation_velocity`, velocity scale ``U``).
+
+    The interface smears the tangential electric stress over the kernel support, and
+    the Stokes profile has a kink at r = a (v_theta falls with slope 5U inside and 3U
+    outside), so the interpolated surface value converges to U as h/a -> 0 only from
+    below."""
+    x = np.asarray(x, float) - np.asarray(center, float)
+    rho = np.linspace(rho_max / n, rho_max, n)
+    out = {"rho": rho}
+    for name, theta0 in (("0", 0.0), ("45", np.pi / 4)):
+        vr = np.zeros(n)
+        vt = np.zeros(n)
+        for k in range(4):
+            th = theta0 + k * np.pi / 2
+            er = np.array([np.sin(th), np.cos(th)])     # theta from the vertical field axis
+            et = np.array([np.cos(th), -np.sin(th)])    # toward the equator
+            pts = rho[:, None] * a * er[None, :]
+            vs = dg.shepard_at(x, v, pts, h)
+            c2, s2 = np.cos(2 * th), np.sin(2 * th)
+            sr = c2 if abs(c2) > 0.5 else s2    # fold each ray onto theta0's signs
+            st = s2 if abs(s2) > 0.5 else c2
+            vr += sr * (vs @ er) / 4.0
+            vt += st * (vs @ et) / 4.0
+        thr, tht = an.circulation_velocity(rho, theta0, U)
+        out[f"vr_{name}"] = vr
+        out[f"vt_{name}"] = vt
+        out[f"vr_{name}_stokes"] = np.asarray(thr, float)
+        out[f"vt_{name}_stokes"] = np.asarray(tht, float)
+    return out
+
+
+def _profile_metrics(sim, ref) -> dict:
+    """SPEC V4's profiles of the final state about the drop's centroid (``profiles.csv``)
+    and ``circulation_inner_ratio``: the least-squares factor c of v_r(theta = 0) ~ c
+    v_r,Stokes over the drop's interior r < a - 2h, away from the smeared interface, so a
+    measure of the circulation's strength that the interface width does not lower."""
+    p = sim.params
+    m = sim.model
+    U = -ref["u_theta_45"]
+    if not U:
+        return {}
+    pr = circulation_profiles(m.particles.x, m.particles.v, dg.centroid(m), p.R_drop,
+                              m.h, U)
+    sim.tables = {"profiles.csv": pr}
+    return {"circulation_inner_ratio": circulation_inner_ratio(pr, m.h, p.R_drop)}
+
+
+def circulation_inner_ratio(pr, h, a) -> float:
+    """Least-squares c of v_r(theta = 0) ~ c v_r,Stokes over r < a - 2h of the profiles
+    ``pr`` (:func:`circulation_profiles`)."""
+    inner = pr["rho"] < 1.0 - 2.0 * h / a
+    den = float(np.dot(pr["vr_0_stokes"][inner], pr["vr_0_stokes"][inner]))
+    return float(np.dot(pr["vr_0"][inner], pr["vr_0_stokes"][inner]) / den) if den > 0 \
+        else float("nan")
+
+
 def numerics_overrides(p: Params) -> dict:
     return {**SLOW_FLOW_SHIFT, "void_relax": 0.2}
 
@@ -386,6 +452,7 @@ def measure(sim) -> dict:
            "oscillation_period": oscillation_period(s["t"], s["D"]),
            "max_speed": float(s["max_speed"][-1])}
     out["circulation"] = "equator_to_pole" if out["u_theta_45"] < 0 else "pole_to_equator"
+    out.update(_profile_metrics(sim, ref))
     out.update(_before_drift(sim, s))
     if ref.get("D_basilisk"):
         out["D_rel_error"] = D / ref["D_basilisk"] - 1.0
