@@ -54,6 +54,47 @@ def circulation_velocity(rho, theta, U):
     return vr, vt
 
 
+def circulation_confinement(beta, M=1.0):
+    """Surface velocity of the 2D Stokes EHD circulation inside a concentric no-slip
+    circular wall of radius b = ``beta`` a, over its unbounded value (SPEC V4's U).
+
+    Derived here (not from the thesis): with the stream function psi = f(r) sin 2 theta
+    (v_r = (2/r) f cos 2 theta, v_theta = -f' sin 2 theta), Stokes flow gives f = A r^4 +
+    B r^2 + C + D r^-2, inside f = A_d r^4 + B_d r^2 (regular at 0), and the shear stress
+    is mu (-f'' + f'/r - 4 f/r^2) sin 2 theta. Six conditions fix the six coefficients:
+    f = 0 on both sides of r = a (a circular interface at rest), f' continuous there, the
+    jump of the shear stress equal to the electric tangential stress T sin 2 theta, and
+    f = f' = 0 at r = b. The ratio does not depend on T; for M = mu_d/mu_b = 1 it is
+    1 - 1/beta^2 (0.9375 at beta = 4). The unbounded limit (A = B = 0 outside) gives
+    U (1 + M) = T a / (4 mu_b), the (1 + M) of SPEC V4. A square box of side L lies
+    between the circles of radius L/2 and L/sqrt(2) about its centre."""
+    def solve(b):
+        def rows(r):
+            return (np.array([r**4, r**2, 1.0, r**-2]),
+                    np.array([4 * r**3, 2 * r, 0.0, -2 * r**-3]),
+                    np.array([12 * r**2, 2.0, 0.0, 6 * r**-4]))
+        f, f1, f2 = rows(1.0)
+        stress = -f2 + f1                   # at r = a, where f = 0
+        A = np.zeros((6, 6))
+        rhs = np.zeros(6)
+        A[0, :2] = f[:2]
+        A[1, 2:] = f
+        A[2, :2], A[2, 2:] = f1[:2], -f1
+        A[3, :2], A[3, 2:] = -M * stress[:2], stress
+        rhs[3] = -1.0
+        if np.isfinite(b):
+            fb, f1b, _ = rows(b)
+            A[4, 2:], A[5, 2:] = fb, f1b
+        else:
+            A[4, 2], A[5, 3] = 1.0, 1.0
+        x = np.linalg.solve(A, rhs)
+        return -float(f1[:2] @ x[:2])
+    beta = float(beta)
+    if not beta > 1.0:
+        raise ValueError(f"circulation_confinement: beta = {beta!r} must be > 1")
+    return solve(beta) / solve(np.inf)
+
+
 def circulation_direction(S, R):
     """"equator_to_pole" for R > S, "pole_to_equator" for R < S (SPEC V3)."""
     return "equator_to_pole" if R > S else "pole_to_equator"

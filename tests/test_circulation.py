@@ -42,3 +42,17 @@ def test_profiles_of_the_stokes_field_match_it():
     # a reversed field reads as the reversed circulation
     pr2 = ehd_drop.circulation_profiles(x, -v, (2.0, 2.0), a, h, U, rho_max=1.5, n=30)
     assert abs(ehd_drop.circulation_inner_ratio(pr2, h, a) + ratio) < 1e-12
+
+
+def test_circulation_confinement():
+    # M = 1: the surface velocity inside a no-slip circle of radius beta a is 1 - 1/beta^2
+    # of the unbounded one; a more viscous drop (M = 10) feels the wall less
+    for beta in (2.0, 4.0, 8.0):
+        assert abs(an.circulation_confinement(beta) - (1 - 1 / beta**2)) < 1e-12
+    assert an.circulation_confinement(4.0, 10.0) > an.circulation_confinement(4.0, 1.0) \
+        > an.circulation_confinement(4.0, 0.1)
+    assert abs(an.circulation_confinement(1e4, 0.1) - 1.0) < 1e-6
+    # the box bracket of SD4 at L/R = 8: walls (0.94-0.97) and the field's image (0.91)
+    lo, hi = ehd_drop.reference(ehd_drop.Params(preset="sd4", E0=0.25))["u_theta_45_box_range"]
+    U = ehd_drop.reference(ehd_drop.Params(preset="sd4", E0=0.25))["u_theta_45"]
+    assert 0.85 < lo / U < hi / U < 0.89

@@ -420,6 +420,16 @@ def reference(p: Params) -> dict:
            "Ca_E": ca, "circulation": an.circulation_direction(S, R),
            "u_theta_45": -an.circulation_U(eps_b, p.E0, p.R_drop, p.mu_b, S, R, M),
            "oscillation_period": an.capillary_period(p.rho_d, p.rho_b, p.R_drop, gamma)}
+    # an estimate of what the box does to the Stokes circulation (SPEC V4 is unbounded):
+    # no-slip circles of radius L/2 and L/sqrt(2) bracket the square's walls, and the
+    # electrodes' first image changes the field at the drop by the factor of
+    # inclusion_interior_field_box, so the electric stress by its square
+    L = p.L_over_R * p.R_drop
+    image = an.inclusion_interior_field_box(1.0, R, p.R_drop, L) \
+        / an.inclusion_interior_field(1.0, R)
+    out["u_theta_45_box_range"] = [
+        out["u_theta_45"] * image**2 * an.circulation_confinement(b / p.R_drop, M)
+        for b in (L / 2, L / np.sqrt(2))]
     if _is_pure_preset(p):
         out["D_basilisk"] = D_BASILISK[p.preset] if p.E0 == 1.0 else None
         out["D_thesis"] = D_THESIS[p.preset] if p.E0 == 1.0 else None
