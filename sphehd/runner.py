@@ -232,6 +232,10 @@ def _finish(mod, case, sim, params, numerics, outdir, meta, t0, quiet, write):
         sim.progress = _Progress(sim, case)
     try:
         sim.run()
+        if write and meta.get("checkpoint_every"):
+            # the end state too, so `sphehd resume DIR --t-end T` extends a finished run
+            # from where it stopped rather than from the last periodic checkpoint
+            write_checkpoint(sim, checkpoint_path(outdir), meta)
         metrics = mod.measure(sim)
     except (SimulationError, SolverError) as e:
         # the step that failed raised before it changed the particles: the model holds the

@@ -220,3 +220,17 @@ def test_non_finite_velocity_stops_the_run_with_where_and_when(tmp_path, monkeyp
     assert "non-finite" in res["reason"] or "NaN" in res["reason"], res["reason"]
     with np.load(tmp_path / "r" / "checkpoint.npz") as z:
         assert np.all(np.isfinite(z["p_x"]))
+
+
+def test_a_finished_run_is_extended_from_its_end(tmp_path):
+    """With checkpoints on, a run that finishes writes its end state too, so `sphehd resume
+    DIR --t-end T` continues from the end, not from the last periodic checkpoint."""
+    rd = tmp_path / "tg"
+    first = run_case(CASE[0], {**CASE[1], "t_end": 0.1}, out=rd, quiet=True,
+                     checkpoint_every=1000)
+    assert first["steps"] < 1000            # no periodic checkpoint was due
+    ext = resume_run(rd, t_end=0.2, quiet=True)
+    assert ext["status"] == "ok" and abs(ext["sim_time"] - 0.2) < 1e-12
+    log = (rd / "run.log").read_text()
+    assert f"at step {first['steps']}, t = 0.1" in log
+    assert ext["steps"] > first["steps"]
