@@ -39,7 +39,8 @@ u_theta = c sin 2 theta over the particles within dx of r = a), ``u_theta_45_the
 ``D_before_drift`` (the mean of D over the last T2 before the centroid first drifts
 half a radius: the R < S drops drift sideways, SPEC V3), ``circulation_inner_ratio``
 (the circulation inside the drop against SPEC V4's Stokes flow, away from the smeared
-interface: :func:`_profile_metrics`); SPEC V4's profiles of the final state (v_r along
+interface: :func:`_profile_metrics`), ``tangential_stress_ratio`` (the electric force's
+tangential moment against the sharp-interface stress: :func:`tangential_stress_ratio`); SPEC V4's profiles of the final state (v_r along
 theta = 0, v_theta along 45 degrees, with the Stokes values) go to profiles.csv. ``E0 = 0`` with an
 initial deformation ``D0`` (area-preserving ellipse) is the free capillary oscillation. The series D(t),
 D_moments(t), centroid and u_theta_45(t) go to series.csv.
@@ -275,7 +276,31 @@ def _profile_metrics(sim, ref) -> dict:
     pr = circulation_profiles(m.particles.x, m.particles.v, dg.centroid(m), p.R_drop,
                               m.h, U)
     sim.tables = {"profiles.csv": pr}
-    return {"circulation_inner_ratio": circulation_inner_ratio(pr, m.h, p.R_drop)}
+    out = {"circulation_inner_ratio": circulation_inner_ratio(pr, m.h, p.R_drop)}
+    f_e = m.particles.fields.get("f_e")
+    if f_e is not None:
+        eps_d, cond_d, eps_b, cond_b, _, _ = materials(p)
+        out["tangential_stress_ratio"] = tangential_stress_ratio(
+            m.particles.x, f_e, m.particles.vol, dg.centroid(m), p.R_drop,
+            eps_b, p.E0, eps_d / eps_b, cond_d / cond_b)
+    return out
+
+
+def tangential_stress_ratio(x, f_e, vol, center, a, eps_b, E0, S, R) -> float:
+    """The sin 2 theta moment of the electric force density's tangential part,
+    sum_i V_i f_theta,i sin 2 theta_i / (pi a), over its 2D leaky-dielectric value
+    T = 2 eps_b E0^2 (S - R) / (1 + R)^2 (the surface stress q_s E_theta = T sin 2 theta
+    of a circular drop in an unbounded uniform field, theta from the field, positive
+    toward the equator; the T behind SPEC V4's U = T a / (4 mu_b (1 + M))). 1 when the
+    smeared force carries the sharp interface's tangential stress; the box's electrodes
+    change it by about the square of the field's image factor (0.91 for SD4 at L/a = 8)."""
+    r = np.asarray(x, float) - np.asarray(center, float)
+    th = np.arctan2(r[:, 0], r[:, 1])
+    f_t = f_e[:, 0] * np.cos(th) - f_e[:, 1] * np.sin(th)
+    T = 2.0 * eps_b * E0**2 * (S - R) / (1.0 + R) ** 2
+    if T == 0.0:
+        return float("nan")
+    return float(np.sum(vol * f_t * np.sin(2.0 * th)) / (np.pi * a) / T)
 
 
 def circulation_inner_ratio(pr, h, a) -> float:
