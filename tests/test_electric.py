@@ -183,7 +183,7 @@ def test_ehd_drop_short_run_deforms_the_right_way():
         assert m["circulation_inner_ratio"] > 0     # the drop's interior turns as Stokes's
         # the smeared force carries the sharp interface's tangential stress (measured at
         # 48, t = 10 s: SD1 1.068, SD4 0.913; 0.96 for both at 10-30 particles per radius)
-        assert 0.8 < m["tangential_stress_ratio"] < 1.2, m["tangential_stress_ratio"]
+        assert abs(m["tangential_stress_ratio"] - 1.0) < 0.13, m["tangential_stress_ratio"]
         assert abs(m["area_drift"]) < 5e-3
 
 
