@@ -25,6 +25,7 @@ from numba import njit, prange
 from scipy.spatial import cKDTree
 
 from .kernels import KERNEL_CODES, kernel_consts, w_of_q
+from .neighbors import _bin
 
 
 def drop_mask(model):
@@ -122,19 +123,11 @@ def _shepard_points(x, vals, pts, h, kind):
     lo0, lo1 = x[:, 0].min(), x[:, 1].min()
     ncx = int((x[:, 0].max() - lo0) / rc) + 1
     ncy = int((x[:, 1].max() - lo1) / rc) + 1
-    cell = np.empty(n, dtype=np.int64)
-    for i in range(n):
-        cell[i] = int((x[i, 1] - lo1) / rc) * ncx + int((x[i, 0] - lo0) / rc)
-    start = np.zeros(ncx * ncy + 1, dtype=np.int64)
-    for i in range(n):
-        start[cell[i] + 1] += 1
-    for k in range(ncx * ncy):
-        start[k + 1] += start[k]
-    fill = start[:-1].copy()
-    order = np.empty(n, dtype=np.int64)
-    for i in range(n):
-        order[fill[cell[i]]] = i
-        fill[cell[i]] += 1
+    lo = np.empty(2)
+    lo[0], lo[1] = lo0, lo1
+    ncell = np.empty(2, dtype=np.int64)     # (np.array([...]) twice in one parallel
+    ncell[0], ncell[1] = ncx, ncy           # function trips a Numba 0.68 rewrite pass)
+    _, order, start = _bin(x, lo, rc, ncell)
     for q in prange(m):
         px, py = pts[q, 0], pts[q, 1]
         cx = int(math.floor((px - lo0) / rc))
