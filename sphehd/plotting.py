@@ -16,9 +16,8 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-from scipy.spatial import cKDTree
 
-from .kernels import w as kernel_w
+from .diagnostics import shepard_at
 
 
 def from_model(model) -> dict:
@@ -48,17 +47,9 @@ def grid_field(snap, values, spacing=None, window=None, h_over_dx=1.5):
     ys = np.arange(lo[1] + spacing / 2, hi[1], spacing)
     X, Y = np.meshgrid(xs, ys)
     pts = np.stack([X.ravel(), Y.ravel()], axis=1)
-    D = cKDTree(pts).sparse_distance_matrix(cKDTree(x), 2 * h, output_type="coo_matrix")
-    wv = kernel_w(D.data, h, 2, "wendland") if D.nnz else np.zeros(0)
     vals = np.asarray(values, float)
-    flat = vals.reshape(len(x), -1)
-    den = np.bincount(D.row, wv, minlength=len(pts))
-    out = np.empty((len(pts), flat.shape[1]))
-    for c in range(flat.shape[1]):
-        num = np.bincount(D.row, wv * flat[D.col, c], minlength=len(pts))
-        out[:, c] = np.where(den > 0, num / np.maximum(den, 1e-300), np.nan)
-    shape = X.shape if vals.ndim == 1 else X.shape + (flat.shape[1],)
-    return xs, ys, out.reshape(shape)
+    out = shepard_at(x, vals, pts, h)
+    return xs, ys, out.reshape(X.shape + vals.shape[1:])
 
 
 def plot_particles(ax, snap, field="p", component=None, s=None, cmap="viridis",

@@ -40,8 +40,9 @@ u_theta = c sin 2 theta over the particles within dx of r = a), ``u_theta_45_the
 half a radius: the R < S drops drift sideways, SPEC V3), ``circulation_inner_ratio``
 (the circulation inside the drop against SPEC V4's Stokes flow, away from the smeared
 interface: :func:`_profile_metrics`), ``tangential_stress_ratio`` (the electric force's
-tangential moment against the sharp-interface stress: :func:`tangential_stress_ratio`); SPEC V4's profiles of the final state (v_r along
-theta = 0, v_theta along 45 degrees, with the Stokes values) go to profiles.csv. ``E0 = 0`` with an
+tangential moment against the sharp-interface stress: :func:`tangential_stress_ratio`);
+SPEC V4's profiles of the final state (v_r along theta = 0, v_theta along 45 degrees,
+with the Stokes values) go to profiles.csv. ``E0 = 0`` with an
 initial deformation ``D0`` (area-preserving ellipse) is the free capillary oscillation. The series D(t),
 D_moments(t), centroid and u_theta_45(t) go to series.csv.
 
@@ -273,15 +274,15 @@ def _profile_metrics(sim, ref) -> dict:
     U = -ref["u_theta_45"]
     if not U:
         return {}
-    pr = circulation_profiles(m.particles.x, m.particles.v, dg.centroid(m), p.R_drop,
-                              m.h, U)
+    center = dg.centroid(m)
+    pr = circulation_profiles(m.particles.x, m.particles.v, center, p.R_drop, m.h, U)
     sim.tables = {"profiles.csv": pr}
     out = {"circulation_inner_ratio": circulation_inner_ratio(pr, m.h, p.R_drop)}
     f_e = m.particles.fields.get("f_e")
     if f_e is not None:
         eps_d, cond_d, eps_b, cond_b, _, _ = materials(p)
         out["tangential_stress_ratio"] = tangential_stress_ratio(
-            m.particles.x, f_e, m.particles.vol, dg.centroid(m), p.R_drop,
+            m.particles.x, f_e, m.particles.vol, center, p.R_drop,
             eps_b, p.E0, eps_d / eps_b, cond_d / cond_b)
     return out
 
