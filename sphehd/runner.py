@@ -222,6 +222,12 @@ def resume_run(run_dir, t_end=None, quiet=False):
                  sim.model.time)
     if t_end is not None:
         sim.stop_time = float(t_end)
+        if getattr(sim, "stop_when", None) is not None and sim.stop_when(sim):
+            # a run that ended on its criterion (e.g. ehd_drop's steady test) would stop
+            # again at once: an explicit --t-end asks for the time, so it runs to it
+            sim.log.info("the run had met its stop criterion at t = %.6g s; it continues to "
+                         "t = %.6g s without it", sim.model.time, t_end)
+            sim.stop_when = None
     return _finish(mod, case, sim, params, numerics, run_dir, meta, t0, quiet, True)
 
 

@@ -234,3 +234,19 @@ def test_a_finished_run_is_extended_from_its_end(tmp_path):
     log = (rd / "run.log").read_text()
     assert f"at step {first['steps']}, t = 0.1" in log
     assert ext["steps"] > first["steps"]
+
+
+def test_resume_with_t_end_runs_past_a_met_stop_criterion(tmp_path, monkeypatch):
+    """A run that ended on its stop criterion (ehd_drop's steady test), resumed with an
+    explicit --t-end, runs to that time; resumed without one, it stays stopped."""
+    from sphehd.cases import ehd_drop
+    rd = tmp_path / "drop"
+    first = run_case("ehd_drop", {"resolution": 32, "t_end": 0.6}, out=rd, quiet=True,
+                     checkpoint_every=1000)
+    assert first["status"] == "ok" and abs(first["sim_time"] - 0.6) < 1e-12
+    monkeypatch.setattr(ehd_drop, "steady_test", lambda sim: True)   # "already steady"
+    same = resume_run(rd, quiet=True)
+    assert same["steps"] == first["steps"]
+    ext = resume_run(rd, t_end=0.9, quiet=True)
+    assert abs(ext["sim_time"] - 0.9) < 1e-12 and ext["steps"] > first["steps"]
+    assert "continues to t = 0.9 s without it" in (rd / "run.log").read_text()
