@@ -25,6 +25,7 @@ import numpy as np  # noqa: E402
 
 import sphehd  # noqa: E402
 from sphehd import plotting  # noqa: E402
+from sphehd.numerics import Numerics  # noqa: E402
 from sphehd.runner import run_case  # noqa: E402
 
 REF = Path(__file__).resolve().parents[2] / "shared" / "reference"
@@ -77,8 +78,8 @@ def main(argv=None):
         run = sphehd.load(rd)
         s, met = run["series"], run["metrics"]
         lab = f"sphehd {met['params']['resolution']}"
-        c_cap = (met.get("numerics") or {}).get("c_cap", 0.5)
-        if c_cap != 0.5:
+        c_cap = (met.get("numerics") or {}).get("c_cap", Numerics().c_cap)
+        if c_cap != Numerics().c_cap:
             lab += f", C_cap {c_cap:g}"
         if met["status"] != "ok":
             lab += " (failed)"
