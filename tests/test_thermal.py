@@ -72,10 +72,24 @@ def run(case, **kw):
 def test_marangoni_static_fast():
     # lattice aligned with the interface: exact; jittered by 8 % of dx: 1.1e-3 measured
     assert run("marangoni_static", resolution=32, jitter=0.0)["rel_error"] < 1e-10
-    m = run("marangoni_static", resolution=32, jitter=0.08)
+    m = run("marangoni_static", resolution=32, jitter=0.08, seeds=1)
     assert m["rel_error"] < 0.0017
     assert m["force_direction"] == "toward_cold"          # grad_s gamma points to the cold side
     assert abs(m["normal_force_per_length"]) < 1e-3 * m["force_per_length"]
+
+
+def test_marangoni_static_expected_error_falls_with_resolution():
+    # SPEC V6 / issue 5: the error must fall at each finer resolution. One jittered lattice
+    # is one random draw; the expected error (RMS over 100 draws) measured 0.245, 0.167,
+    # 0.118 % at 32, 64, 128 (200 draws); the bias (error of the mean force) about -0.05 %
+    rms = []
+    for r in (32, 64, 128):
+        m = run("marangoni_static", resolution=r, seeds=100)
+        assert m["seeds_evaluated"] == 100
+        assert abs(m["rel_error_mean"]) < 0.0015
+        rms.append(m["rel_error_rms"])
+    assert rms[0] > 1.2 * rms[1] > 1.2**2 * rms[2], rms
+    assert rms[2] < 0.0018                                   # SPEC's bound: 0.5 % at 128
 
 
 def test_tc_migration_short_run_moves_toward_the_hot_wall():

@@ -17,13 +17,22 @@ m_i = rho V_i, so the force the fluid feels per unit of its real mass rho A is
 against |gamma_T dT/dy| (0.4 N/m^2); ``normal_force_per_length`` (the part along the
 normal, which must vanish).
 
+One jittered lattice is one draw of a random error: its noise (about 1.2 % per particle
+row across the interface, from the sum of V_i dC/dx over a jittered row) averages over
+the ``resolution`` rows, so it falls like resolution^-1/2, but a single draw need not be
+smaller at each finer resolution. The case therefore also evaluates ``seeds``
+realisations (seeds ``seed`` ... ``seed + seeds - 1``; the first is the one above):
+``rel_error_rms`` is the root mean square of their errors (the expected error of one
+draw), ``rel_error_mean`` the signed error of their mean force (the bias, about -0.05 %
+at jitter 0.08 and growing like the jitter squared), ``rel_error_std`` their spread.
+
 Tolerances:
 
 {TOLERANCES}
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -50,10 +59,13 @@ class Params:
     resolution: int = param(128, low=8, high=4000, doc="particles across L")
     jitter: float = param(0.08, low=0.0, high=0.3, doc="random displacement / dx")
     seed: int = param(0, low=0, doc="seed of the jitter")
+    seeds: int = param(32, low=1, high=10000,
+                       doc="jitter realisations behind rel_error_rms / _mean / _std")
 
 
 TOLERANCES = [
     Tolerance("rel_error", 0.0, "max", 0.005, "resolution=128 (dx = 45 um)"),
+    Tolerance("rel_error_rms", 0.0, "max", 0.005, "resolution=128 (dx = 45 um)"),
 ]
 __doc__ = __doc__.format(TOLERANCES=tolerance_table_doc(TOLERANCES))
 
@@ -81,16 +93,34 @@ def reference(p: Params) -> dict:
     return {"force_per_length": abs(p.gamma_T * p.dT / p.L), "rel_error": 0.0}
 
 
-def measure(sim) -> dict:
+def _forces(sim):
+    """(F, F_raw): the integrated Marangoni force per unit length, scaled and raw."""
     p = sim.params
     m = sim.model
     f = sim.marangoni.force(m, m.ctx)
     V = m.particles.vol
     F_raw = (f * V[:, None]).sum(axis=0) / p.L
-    F = F_raw * (p.L * p.L / V.sum())
+    return F_raw * (p.L * p.L / V.sum()), F_raw, float(V.sum() / p.L**2)
+
+
+def measure(sim) -> dict:
+    p = sim.params
+    F, F_raw, vol_ratio = _forces(sim)
     ref = reference(p)["force_per_length"]
-    return {"force_per_length": float(abs(F[1])), "rel_error": float(abs(abs(F[1]) / ref - 1)),
-            "force_per_length_raw": float(abs(F_raw[1])), "volume_sum_over_area":
-            float(V.sum() / p.L**2),
-            "normal_force_per_length": float(F[0]),
-            "force_direction": "toward_cold" if F[1] * p.gamma_T * p.dT > 0 else "toward_hot"}
+    out = {"force_per_length": float(abs(F[1])), "rel_error": float(abs(abs(F[1]) / ref - 1)),
+           "force_per_length_raw": float(abs(F_raw[1])), "volume_sum_over_area": vol_ratio,
+           "normal_force_per_length": float(F[0]),
+           "force_direction": "toward_cold" if F[1] * p.gamma_T * p.dT > 0 else "toward_hot"}
+    # the other realisations of the jitter (the first is the one above)
+    err = [abs(F[1]) / ref - 1]
+    if p.jitter > 0:
+        numerics = sim.model.numerics
+        for s in range(p.seed + 1, p.seed + p.seeds):
+            Fs = _forces(build(replace(p, seed=s), numerics))[0]
+            err.append(abs(Fs[1]) / ref - 1)
+    err = np.asarray(err)
+    out.update({"rel_error_rms": float(np.sqrt(np.mean(err**2))),
+                "rel_error_mean": float(np.mean(err)),
+                "rel_error_std": float(np.std(err, ddof=1)) if err.size > 1 else 0.0,
+                "seeds_evaluated": int(err.size)})
+    return out
