@@ -224,6 +224,54 @@ def _gradient_nd(ptr, col, x_all, Fij, f_all, vol_all, n, Linv, use_corr):
     return out
 
 
+@njit(parallel=True, cache=True)
+def gradient_same_phase_2d(ptr, col, x_all, Fij, f_all, vol_all, phase_all, rows, base):
+    """One-sided corrected gradient: on the ``rows`` (e.g. the band where a material
+    property jumps) the Bonet-Lok corrected difference gradient of ``f_all`` over the
+    neighbours of the row's own phase only, with its own correction matrix, so a field
+    whose gradient jumps at the interface (the potential: E_n jumps by the ratio of the
+    conductivities) keeps each phase's value up to the interface instead of being
+    averaged across it over the kernel support. A row with a degenerate one-sided
+    support (det B below 1e-6 tr(B)^2) keeps ``base`` (the full gradient); so do rows
+    outside ``rows``. 2D; shape (n, 2)."""
+    n = base.shape[0]
+    out = np.empty((n, 2))
+    for i in prange(n):
+        out[i, 0] = base[i, 0]
+        out[i, 1] = base[i, 1]
+        if not rows[i]:
+            continue
+        b00 = 0.0
+        b01 = 0.0
+        b10 = 0.0
+        b11 = 0.0
+        g0 = 0.0
+        g1 = 0.0
+        fi = f_all[i]
+        pi = phase_all[i]
+        for k in range(ptr[i], ptr[i + 1]):
+            j = col[k]
+            if phase_all[j] != pi:
+                continue
+            w = vol_all[j] * Fij[k]
+            d0 = x_all[i, 0] - x_all[j, 0]
+            d1 = x_all[i, 1] - x_all[j, 1]
+            b00 -= w * d0 * d0
+            b01 -= w * d0 * d1
+            b10 -= w * d1 * d0
+            b11 -= w * d1 * d1
+            f = w * (f_all[j] - fi)
+            g0 += f * d0
+            g1 += f * d1
+        det = b00 * b11 - b01 * b10
+        tr = abs(b00) + abs(b11)
+        if tr == 0.0 or abs(det) <= 1e-6 * tr * tr:
+            continue
+        out[i, 0] = (b11 * g0 - b01 * g1) / det
+        out[i, 1] = (-b10 * g0 + b00 * g1) / det
+    return out
+
+
 def divergence(ptr, col, x_all, Fij, v_all, vol_all, n, Linv, use_corr):
     """Difference divergence of the vector field ``v_all`` (n_all, dim); shape (n,)."""
     if x_all.shape[1] == 2:

@@ -56,3 +56,23 @@ def test_circulation_confinement():
     lo, hi = ehd_drop.reference(ehd_drop.Params(preset="sd4", E0=0.25))["u_theta_45_box_range"]
     U = ehd_drop.reference(ehd_drop.Params(preset="sd4", E0=0.25))["u_theta_45"]
     assert 0.85 < lo / U < hi / U < 0.89
+
+
+def test_one_sided_field_gradient_restores_the_sd4_circulation():
+    """SPEC V4 (SD4, E0 = 0.25, Stokes regime with mu = 10, a = 6 dx): the full-support
+    gradient averages E across the interface, which spreads the tangential electric
+    force over +/- 2.5 dx and leaves the interior circulation at 0.62 of Stokes
+    (measured); the one-sided gradient (numerics.electric_gradient = "phase") keeps the
+    force within +/- 1.5 dx: 0.89 measured, against 0.86-0.89 that the L = 8a box and
+    the field's image leave."""
+    from sphehd.runner import run_case
+    kw = dict(preset="sd4", E0=0.25, resolution=48, mu_d=10.0, mu_b=10.0, t_end=100.0,
+              steady_stop=False)
+    full = run_case("ehd_drop", {**kw, "electric_gradient": "full"}, write=False,
+                    quiet=True)["metrics"]
+    one = run_case("ehd_drop", {**kw, "electric_gradient": "phase"}, write=False,
+                   quiet=True)["metrics"]
+    assert one["circulation"] == full["circulation"] == "pole_to_equator"
+    assert full["circulation_inner_ratio"] < 0.7
+    assert 0.8 < one["circulation_inner_ratio"] < 1.0
+    assert abs(one["tangential_stress_ratio"] - 1.0) < 0.06

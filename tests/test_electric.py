@@ -284,3 +284,32 @@ def test_ehd_drop_sd5_40_runs_to_300_s():
     m = res["metrics"]
     assert abs(m["area_drift"]) < 0.005
     assert m["D_before_drift"] < 0.0        # oblate, as SD5 must be
+
+
+@pytest.mark.parametrize("jitter", [0.0, 0.15])
+def test_one_sided_gradient_keeps_each_phase_field_up_to_the_interface(jitter):
+    """phi piecewise linear with a kink at x = 0.5 (E_x jumps by the conductivity ratio
+    20, E_y continuous): the same-phase gradient is exact on every band row, the full
+    gradient averages the two slopes over the kernel support."""
+    n = 40
+    dx = 1.0 / n
+    parts = lattice_particles((0.0, 0.0), (1.0, 1.0), dx, jitter=jitter, seed=5)
+    x = parts.x
+    parts.phase[:] = (x[:, 0] < 0.5).astype(np.int32)
+    m = Model(parts, Box((0.0, 0.0), (1.0, 1.0)), dx,
+              [Fluid(rho=1.0, mu=1.0, cond=1.0), Fluid(rho=1.0, mu=1.0, cond=0.05)], [])
+    nl = m.ctx.nl
+    g_in, g_out = np.array([20.0, 0.3]), np.array([1.0, 0.3])   # cond g_x continuous
+    xa = nl.x_all
+    phi_all = np.where(xa[:, 0] < 0.5, g_in @ (xa - 0.5).T, g_out @ (xa - 0.5).T)
+    full = ops.gradient(nl.ptr, nl.col, xa, nl.Fij, phi_all, m.ctx.vol_all, nl.n, m.ctx.Linv,
+                        True)
+    rows = np.abs(x[:, 0] - 0.5) < 2 * m.h
+    rows &= (x[:, 1] > 3 * m.h) & (x[:, 1] < 1 - 3 * m.h)      # away from the walls
+    phase_all = m.particles.phase[m.ctx.src_all]
+    one = ops.gradient_same_phase_2d(nl.ptr, nl.col, xa, nl.Fij, phi_all, m.ctx.vol_all,
+                                     phase_all, rows, full)
+    exact = np.where((x[:, 0] < 0.5)[:, None], g_in, g_out)
+    assert np.abs(one[rows] - exact[rows]).max() < 1e-9
+    assert np.abs(full[rows, 0] - exact[rows, 0]).max() > 5.0     # smeared across
+    assert np.array_equal(one[~rows], full[~rows])

@@ -17,6 +17,19 @@ their sources, and the same :func:`sphehd.linalg.solve` as the PPE (CG + AMG, to
   thesis's symmetric form, Energies eq. 20, which does not vanish for a constant phi on
   disordered particles). Ghosts: normal component kept and tangential flipped across a
   Dirichlet wall, the reverse across a Neumann wall (SPEC 3).
+  ``numerics.electric_gradient = "phase"``: on the particles within one kernel support
+  of a change of eps or cond the gradient takes only the neighbours of the particle's own
+  phase (with their own correction matrix; :func:`sphehd.operators.gradient_same_phase_2d`),
+  so E keeps each phase's value up to the interface, where E_n jumps by the conductivity
+  ratio, instead of averaging the two over the support. The Maxwell stress then jumps
+  within one kernel width, as the colour gradient of the CSF force does, rather than
+  being smeared twice (once by grad phi, once by div T). Session 9, SD4 at E0 = 0.25
+  (Stokes regime, mu = 10, a = 10 dx): the tangential force's sin 2 theta moment spreads
+  over r - a = -2.5 ... +2.5 dx with the full gradient and -1.5 ... +1.5 dx with the
+  one-sided one; the interior circulation goes from 0.77 to 0.94 of SPEC V4's Stokes
+  value (0.86-0.89 is what the box and the field's image leave). The same tangential
+  force imposed directly (T sin 2 theta |grad C|, no field) gives 0.99: the flow solver
+  responds to a compact force correctly.
 * Free charge: q = div(eps E) (corrected difference divergence); in the perfect mode the
   model has no free charge and q is reported as computed (round-off level in the bulk).
 * Force: divergence of the Maxwell stress T = eps (E E - 1/2 |E|^2 I) (SPEC 1-2), with T
@@ -312,6 +325,13 @@ class ElectricField:
         phi_all = g.extend(phi, *pmap)
         gphi = ops.gradient(nl.ptr, nl.col, nl.x_all, nl.Fij, phi_all, ctx.vol_all, n,
                             ctx.Linv, True)
+        eps = model.prop("eps")
+        eps_all = eps[ctx.src_all]
+        band0 = property_band(nl.ptr, nl.col, eps_all, model.prop("cond")[ctx.src_all], n)
+        if model.numerics.electric_gradient == "phase" and nl.x_all.shape[1] == 2:
+            phase_all = model.particles.phase[ctx.src_all]
+            gphi = ops.gradient_same_phase_2d(nl.ptr, nl.col, nl.x_all, nl.Fij, phi_all,
+                                              ctx.vol_all, phase_all, band0, gphi)
         E = -gphi
         gsign, goff = g.gradient_map(x, self.bcs)
         if scale != 1.0:
@@ -321,13 +341,10 @@ class ElectricField:
             gsign[sel] = 1.0
             goff[sel] = 0.0
         E_all = g.extend(E, gsign, -goff)
-        eps = model.prop("eps")
-        eps_all = eps[ctx.src_all]
         q = ops.divergence(nl.ptr, nl.col, nl.x_all, nl.Fij,
                            eps_all[:, None] * E_all, ctx.vol_all, n, ctx.Linv, True)
         T_all = maxwell_stress(E_all, eps_all)
-        band = property_band(nl.ptr, nl.col, eps_all, model.prop("cond")[ctx.src_all], n)
-        band = dilate(nl.ptr, nl.col, band[ctx.src_all], n)
+        band = dilate(nl.ptr, nl.col, band0[ctx.src_all], n)
         acc = stress_divergence(nl.ptr, nl.col, nl.x_all, nl.Fij, T_all, ctx.vol_all,
                                 ctx.rho_all, n, ctx.Linv,
                                 model.numerics.electric_force == "balanced", rows=band)
