@@ -76,3 +76,52 @@ def test_one_sided_field_gradient_restores_the_sd4_circulation():
     assert full["circulation_inner_ratio"] < 0.7
     assert 0.8 < one["circulation_inner_ratio"] < 1.0
     assert abs(one["tangential_stress_ratio"] - 1.0) < 0.06
+
+
+class _ImposedTangentialStress:
+    """T sin 2 theta |grad C| e_theta: the sharp-interface tangential electric stress of a
+    circular drop imposed as a force, without a field."""
+    name = "imposed_tangential_stress"
+
+    def __init__(self, T, center):
+        self.T, self.center = T, np.asarray(center, float)
+
+    def acceleration(self, model, ctx):
+        x = model.particles.x - self.center
+        th = np.arctan2(x[:, 0], x[:, 1])
+        delta = np.sqrt((ctx.gradC**2).sum(axis=1))
+        e_t = np.stack([np.cos(th), -np.sin(th)], axis=1)
+        f = (self.T * np.sin(2 * th) * delta)[:, None] * e_t
+        model.particles.fields["f_e"] = f
+        return f / model.particles.rho[:, None]
+
+    def max_dt(self, model):
+        return np.inf, self.name
+
+
+def test_flow_solver_answers_an_imposed_tangential_stress_with_the_stokes_circulation(
+        monkeypatch):
+    """The flow half of SPEC V4: SD4's drop (a = 6 dx, mu = 10, L = 8a) driven by the
+    sharp tangential stress as a force circulates at 0.952 of the unbounded Stokes value
+    inside (measured), against 0.94-0.97 that the no-slip box leaves; so a circulation
+    shortfall with the field comes from the electric force's shape, not from the
+    projection or the viscous term."""
+    from sphehd.physics.electric import ElectricField
+    from sphehd.runner import run_case
+    build = ehd_drop.build
+
+    def imposed(p, numerics=None):
+        sim = build(p, numerics)
+        eps_d, cond_d, eps_b, cond_b, _, _ = ehd_drop.materials(p)
+        S, R = eps_d / eps_b, cond_d / cond_b
+        T = 2 * eps_b * p.E0**2 * (S - R) / (1 + R) ** 2
+        m = sim.model
+        m.terms = [t for t in m.terms if not isinstance(t, ElectricField)]
+        m.terms.append(_ImposedTangentialStress(T, sim.center))
+        return sim
+    monkeypatch.setattr(ehd_drop, "build", imposed)
+    m = run_case("ehd_drop", dict(preset="sd4", E0=0.25, resolution=48, mu_d=10.0,
+                                  mu_b=10.0, t_end=100.0, steady_stop=False),
+                 write=False, quiet=True)["metrics"]
+    assert abs(m["tangential_stress_ratio"] - 1.0) < 0.04
+    assert 0.92 < m["circulation_inner_ratio"] < 1.0
