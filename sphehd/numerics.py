@@ -61,10 +61,10 @@ class Numerics:
                               doc="viscous term: div(mu grad v) or div(mu (grad v + grad v^T))")
     electric_force: str = param("balanced", choices=("balanced", "stress"),
                                 doc="Maxwell-stress divergence form (physics/electric.py)")
-    electric_gradient: str = param("full", choices=("full", "phase"),
+    electric_gradient: str = param("full", choices=("full", "phase", "phase_normal"),
                                    doc="E = -grad phi at the interface: over all neighbours, "
-                                       "or one-sided over the row's own phase "
-                                       "(physics/electric.py)")
+                                       "one-sided over the row's own phase, or one-sided "
+                                       "in its normal component only (physics/electric.py)")
     potential_rtol: float = param(1e-8, low=1e-14, high=1e-2,
                                   doc="potential solve relative tolerance (SPEC 4)")
     viscous_implicit: bool = param(False, doc="backward-Euler viscous step, the full forms' "

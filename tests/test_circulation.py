@@ -63,8 +63,9 @@ def test_one_sided_field_gradient_restores_the_sd4_circulation():
     gradient averages E across the interface, which spreads the tangential electric
     force over +/- 2.5 dx and leaves the interior circulation at 0.62 of Stokes
     (measured); the one-sided gradient (numerics.electric_gradient = "phase") keeps the
-    force within +/- 1.5 dx: 0.89 measured, against 0.86-0.89 that the L = 8a box and
-    the field's image leave."""
+    force within +/- 1.5 dx: 0.894 measured ("phase_normal", one-sided in the normal
+    component only: 0.893), against 0.86-0.89 that the L = 8a box and the field's image
+    leave."""
     from sphehd.runner import run_case
     kw = dict(preset="sd4", E0=0.25, resolution=48, mu_d=10.0, mu_b=10.0, t_end=100.0,
               steady_stop=False)
@@ -72,10 +73,13 @@ def test_one_sided_field_gradient_restores_the_sd4_circulation():
                     quiet=True)["metrics"]
     one = run_case("ehd_drop", {**kw, "electric_gradient": "phase"}, write=False,
                    quiet=True)["metrics"]
+    normal = run_case("ehd_drop", {**kw, "electric_gradient": "phase_normal"}, write=False,
+                      quiet=True)["metrics"]
     assert one["circulation"] == full["circulation"] == "pole_to_equator"
     assert full["circulation_inner_ratio"] < 0.7
-    assert 0.8 < one["circulation_inner_ratio"] < 1.0
-    assert abs(one["tangential_stress_ratio"] - 1.0) < 0.06
+    for m in (one, normal):
+        assert 0.8 < m["circulation_inner_ratio"] < 1.0
+        assert abs(m["tangential_stress_ratio"] - 1.0) < 0.06
 
 
 class _ImposedTangentialStress:

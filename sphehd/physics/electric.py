@@ -29,7 +29,11 @@ their sources, and the same :func:`sphehd.linalg.solve` as the PPE (CG + AMG, to
   one-sided one; the interior circulation goes from 0.77 to 0.94 of SPEC V4's Stokes
   value (0.86-0.89 is what the box and the field's image leave). The same tangential
   force imposed directly (T sin 2 theta |grad C|, no field) gives 0.99: the flow solver
-  responds to a compact force correctly.
+  responds to a compact force correctly. ``"phase_normal"`` takes only the normal
+  component (n from the colour gradient) one-sided and keeps the full-support tangential
+  component, which is continuous across the interface: the same circulation (0.95), and
+  at resolution 80 SD5's sideways drift reaches 0.5 a at t = 206 s (235 s with "full",
+  148 s with "phase").
 * Free charge: q = div(eps E) (corrected difference divergence); in the perfect mode the
   model has no free charge and q is reported as computed (round-off level in the bulk).
 * Force: divergence of the Maxwell stress T = eps (E E - 1/2 |E|^2 I) (SPEC 1-2), with T
@@ -328,10 +332,22 @@ class ElectricField:
         eps = model.prop("eps")
         eps_all = eps[ctx.src_all]
         band0 = property_band(nl.ptr, nl.col, eps_all, model.prop("cond")[ctx.src_all], n)
-        if model.numerics.electric_gradient == "phase" and nl.x_all.shape[1] == 2:
+        eg = model.numerics.electric_gradient
+        if eg != "full" and nl.x_all.shape[1] != 2:
+            raise ValueError(f"numerics.electric_gradient = {eg!r} is 2D only; use 'full'")
+        if eg != "full":
             phase_all = model.particles.phase[ctx.src_all]
-            gphi = ops.gradient_same_phase_2d(nl.ptr, nl.col, nl.x_all, nl.Fij, phi_all,
-                                              ctx.vol_all, phase_all, band0, gphi)
+            g1 = ops.gradient_same_phase_2d(nl.ptr, nl.col, nl.x_all, nl.Fij, phi_all,
+                                            ctx.vol_all, phase_all, band0, gphi)
+            gC = getattr(ctx, "gradC", None)
+            if eg == "phase_normal" and gC is not None:
+                mag = np.sqrt((gC**2).sum(axis=1))
+                nrm = np.where(mag[:, None] > 0, gC / np.where(mag > 0, mag, 1.0)[:, None], 0.0)
+                dn = ((g1 - gphi) * nrm).sum(axis=1)
+                has = mag > 0
+                gphi = np.where(has[:, None], gphi + dn[:, None] * nrm, g1)
+            else:
+                gphi = g1
         E = -gphi
         gsign, goff = g.gradient_map(x, self.bcs)
         if scale != 1.0:
