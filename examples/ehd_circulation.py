@@ -57,6 +57,9 @@ def main(argv=None):
         a_dx = P["R_drop"] / met["dx"]
         label = f"{P['preset'].upper()} E0 {P['E0']:g}, a = {a_dx:.0f} dx, L/a {P['L_over_R']:g}" \
             + (f", mu {P['mu_b']:g}" if P["mu_b"] != 1.0 else "") + f", t {met['sim_time']:.0f} s"
+        eg = met["numerics"].get("electric_gradient", "full")
+        if eg != "full":
+            label += f", grad {eg}"
         a0.plot(pr["rho"], s * pr["vr_0"], "-", color=f"C{k}", label=label)
         a1.plot(pr["rho"], s * pr["vt_45"], "-", color=f"C{k}", label=label)
         if k == 0 or args.scale == "E0":
