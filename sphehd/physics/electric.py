@@ -341,10 +341,11 @@ class ElectricField:
                                             ctx.vol_all, phase_all, band0, gphi)
             gC = getattr(ctx, "gradC", None)
             if eg == "phase_normal" and gC is not None:
-                mag = np.sqrt((gC**2).sum(axis=1))
-                nrm = np.where(mag[:, None] > 0, gC / np.where(mag > 0, mag, 1.0)[:, None], 0.0)
-                dn = ((g1 - gphi) * nrm).sum(axis=1)
+                mag = ops.row_norm(gC)
                 has = mag > 0
+                nrm = np.zeros_like(gC)
+                nrm[has] = gC[has] / mag[has, None]
+                dn = ((g1 - gphi) * nrm).sum(axis=1)
                 gphi = np.where(has[:, None], gphi + dn[:, None] * nrm, g1)
             else:
                 gphi = g1
