@@ -82,6 +82,10 @@ class Model:
         self.w0 = kernel_w(self.kind, 0.0, self.h, self.dim)
         self.time = 0.0
         self.step_count = 0
+        for term in self.terms:       # configuration errors before any JIT compilation
+            check = getattr(term, "check", None)
+            if check is not None:
+                check(self)
         self.timings: dict = {}
         self.workspace: dict = {}      # reusable neighbour-list buffers
         self.ppe = LinearSolver("ppe", method=self.numerics.ppe_method, amg=self.numerics.amg,

@@ -65,6 +65,11 @@ class Numerics:
                                    doc="E = -grad phi at the interface: over all neighbours, "
                                        "one-sided over the row's own phase, or one-sided "
                                        "in its normal component only (physics/electric.py)")
+    potential_operator: str = param("harmonic", choices=("harmonic", "ghost_fluid"),
+                                    doc="div(cond grad phi) across the interface: pair "
+                                        "Laplacian with the harmonic mean, or the ghost-"
+                                        "fluid operator (needs a level set: "
+                                        "physics/ghost_fluid.py)")
     potential_rtol: float = param(1e-8, low=1e-14, high=1e-2,
                                   doc="potential solve relative tolerance (SPEC 4)")
     viscous_implicit: bool = param(False, doc="backward-Euler viscous step, the full forms' "

@@ -149,9 +149,84 @@ def test_ehd_layers_40():
 
 
 def test_ehd_cylinder_128_R3():
-    # measured 7.47e-3 at 128 (8 per radius)
-    m = run("ehd_cylinder", resolution=128, R_ratio=3.0)
+    # measured 7.47e-3 at 128 (8 per radius) with the harmonic pair operator, 1.46e-2
+    # with the case's default ghost-fluid operator (0.72 % at 512)
+    m = run("ehd_cylinder", resolution=128, R_ratio=3.0, potential_operator="harmonic")
     assert m["E_inside_error"] < 0.0112
+    m = run("ehd_cylinder", resolution=128, R_ratio=3.0)
+    assert m["E_inside_error"] < 0.018
+
+
+def test_ehd_cylinder_ghost_fluid_removes_the_first_order_jump_error():
+    """R = 0.05 at 128 (8 per radius), measured (session 10): ghost fluid 0.93 % max /
+    0.61 % mean, harmonic pair mean 3.38 / 2.75 % (its first-order error at the curved
+    jump; 1.83 % at 512, the ghost-fluid 0.74 %)."""
+    gf = run("ehd_cylinder", resolution=128, R_ratio=0.05)
+    hm = run("ehd_cylinder", resolution=128, R_ratio=0.05, potential_operator="harmonic")
+    assert gf["E_inside_error"] < 0.0125
+    assert gf["E_inside_mean_error"] < 0.35 * hm["E_inside_mean_error"]
+
+
+@pytest.mark.parametrize("k_in", [0.05, 3.0])
+def test_ghost_fluid_operator_is_exact_for_a_tilted_flat_jump(k_in):
+    """A straight interface at 30 degrees across a lattice, cond k_in below it and 1
+    above, and the piecewise-linear potential with a tangential field and the normal flux
+    continuous: every row whose support holds no wall ghost is satisfied to round-off by
+    the ghost-fluid operator (its ghost values are exact for it), not by the harmonic pair
+    mean, whose oblique crossing pairs leave an O(1) residual."""
+    n = 32
+    dx = 1.0 / n
+    nv = np.array([-np.sin(np.pi / 6), np.cos(np.pi / 6)])      # from phase 1 into 0
+    x0 = np.array([0.5, 0.47])
+    parts = lattice_particles((0.0, 0.0), (1.0, 1.0), dx)
+    psi_of = lambda x: (x - x0) @ nv                              # noqa: E731
+    parts.phase = (psi_of(parts.x) < 0).astype(np.int32)
+
+    def levelset(x):
+        return psi_of(x), np.tile(nv, (len(x), 1)), np.zeros(len(x))
+
+    el = ElectricField({"y-": ScalarBC("dirichlet", 0.0), "y+": ScalarBC("dirichlet", 1.0)},
+                       force=False, levelset=levelset)
+    from sphehd.numerics import Numerics
+    m = Model(parts, Box((0.0, 0.0), (1.0, 1.0)), dx,
+              [Fluid(rho=1.0, mu=1.0, eps=1.0, cond=1.0),
+               Fluid(rho=1.0, mu=1.0, eps=1.0, cond=k_in)], [el],
+              numerics=Numerics(potential_operator="ghost_fluid"))
+    ctx = m.ctx
+    nl = ctx.nl
+    x = m.particles.x
+    t = np.array([nv[1], -nv[0]])
+    alpha, beta = 1.3, -0.8                       # normal and tangential gradient in phase 1
+    g_in = alpha * nv + beta * t
+    g_out = (k_in / 1.0) * alpha * nv + beta * t
+    d = x - x0
+    exact = np.where(m.particles.phase == 1, d @ g_in, d @ g_out)
+    coef = m.prop("cond")
+    nghost = len(ctx.src_all) - nl.n
+    sign_all = np.ones(nl.n + nghost)
+    off_all = np.zeros(nl.n + nghost)
+    A, _ = el._ghost_fluid_system(m, ctx, coef, sign_all, off_all)
+    interior = np.array([np.all(nl.col[nl.ptr[i]:nl.ptr[i + 1]] < nl.n) for i in range(nl.n)])
+    crossing = np.array([np.any(m.particles.phase[nl.col[nl.ptr[i]:nl.ptr[i + 1]][
+        nl.col[nl.ptr[i]:nl.ptr[i + 1]] < nl.n]] != m.particles.phase[i])
+        for i in range(nl.n)])
+    sel = interior & crossing
+    assert sel.sum() > 50
+    res = (A @ exact) / A.diagonal()
+    data, indices, indptr, _ = ops.assemble_laplacian(
+        nl.ptr, nl.col, nl.Fij, ctx.vol_all, coef[ctx.src_all], ctx.src_all, sign_all,
+        off_all, nl.n)
+    from sphehd.linalg import csr_from_arrays
+    Ah = csr_from_arrays(data, indices, indptr, nl.n)
+    res_h = (Ah @ exact) / Ah.diagonal()
+    assert np.abs(res[sel]).max() < 1e-12
+    assert np.abs(res_h[sel]).max() > 0.1 * dx       # measured 0.32 dx (0.05), 0.62 dx (3)
+
+
+def test_ghost_fluid_needs_a_level_set():
+    with pytest.raises(ConfigError, match="potential_operator"):
+        run_case("ehd_drop", {"preset": "sd1", "resolution": 32,
+                              "potential_operator": "ghost_fluid"}, write=False, quiet=True)
 
 
 def test_ehd_cylinder_uniform_field_shows_the_ring_lattice_seam():

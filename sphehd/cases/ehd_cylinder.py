@@ -11,6 +11,12 @@ image correction of the electrodes, [1 + pi (R - 1) a^2/(4 (R + 1)(L/2)^2)] (goo
 0.1 % at L/a = 16). Metrics: ``E_inside_error`` = max over particles with r < a - 2h of
 |E - E_ref| / E_ref, ``E_inside_mean_error`` the mean of the same, ``solve_iterations``.
 
+Numerics: the case declares ``potential_operator = "ghost_fluid"`` (the interface is the
+exact circle, so the level set is known; :mod:`sphehd.physics.ghost_fluid`). Measured at
+512 (32 particles per radius), max / mean of the interior error: R = 0.05 0.74 / 0.16 %
+(harmonic 1.83 / 0.98 %), R = 3 0.72 / 0.39 % (harmonic 0.66 / 0.28 %);
+``--set potential_operator=harmonic`` gives the pair operator the drops use.
+
 Tolerances:
 
 {TOLERANCES}
@@ -68,13 +74,32 @@ def build(p: Params, numerics=None) -> Simulation:
     fluids = [Fluid(rho=1.0, mu=1.0, eps=1.0, cond=1.0),
               Fluid(rho=1.0, mu=1.0, eps=1.0, cond=p.R_ratio)]
     el = ElectricField({"y-": ScalarBC("dirichlet", p.E0 * L / 2),
-                        "y+": ScalarBC("dirichlet", -p.E0 * L / 2)}, force=False)
+                        "y+": ScalarBC("dirichlet", -p.E0 * L / 2)}, force=False,
+                       levelset=lambda x: circle_levelset(x, c, p.a))
     model = Model(parts, Box((0.0, 0.0), (L, L)), dx, fluids, [el], numerics=numerics)
     sim = Simulation(model, 0.0)
     sim.params = p
     sim.electric = el
     sim.center = c
     return sim
+
+
+def circle_levelset(x, center, a):
+    """(psi, grad psi, kappa) of the circle |x - center| = a: signed distance (< 0
+    inside), its unit gradient and the curvature 1/a at the foot point."""
+    d = x - center
+    r = np.linalg.norm(d, axis=1)
+    r = np.where(r > 0, r, a)            # the centre: any unit normal
+    return r - a, d / r[:, None], np.full(len(r), 1.0 / a)
+
+
+def numerics_overrides(p: Params) -> dict:
+    return {"potential_operator": "ghost_fluid"}
+
+
+numerics_overrides.__doc__ = """The ghost-fluid potential operator (the level set is the exact
+circle): the harmonic pair operator's first-order error at the curved jump reads 1.83 %
+at R = 0.05 and 512 (target 1 %), the ghost-fluid one 0.74 % (session 10)."""
 
 
 def reference(p: Params) -> dict:

@@ -62,6 +62,7 @@ from numba import njit, prange
 
 from .. import operators as ops
 from ..boundaries import ScalarBC
+from ..params import ConfigError
 from ..linalg import LinearSolver, csr_from_arrays
 
 
@@ -237,7 +238,7 @@ class ElectricField:
     name = "electric"
 
     def __init__(self, bcs: dict, mode="leaky", force=True, amg=None, corner_value=None,
-                 ramp=0.0):
+                 ramp=0.0, levelset=None):
         if mode not in ("leaky", "perfect"):
             raise ValueError(f"electric mode {mode!r} not in ('leaky', 'perfect')")
         if not any(bc.kind == "dirichlet" for bc in bcs.values()):
@@ -253,6 +254,24 @@ class ElectricField:
         self.solver = LinearSolver("potential", method="cg", amg=amg or "rs", rtol=1e-8,
                                    extrapolate=True)
         self.last_amax = 0.0
+        self.levelset = levelset  # x -> (psi, grad psi, kappa): numerics.potential_operator
+        self.solver_gf = LinearSolver("potential", method="bicgstab", amg=amg or "rs",
+                                      rtol=1e-8, extrapolate=True)
+
+    def check(self, model):
+        """Configuration errors, raised when the model is built (before any JIT)."""
+        op = model.numerics.potential_operator
+        if op == "ghost_fluid":
+            if self.levelset is None:
+                raise ConfigError("numerics.potential_operator = 'ghost_fluid' needs a level "
+                                 "set of the interface, which only ehd_cylinder supplies "
+                                 "(the exact circle); use 'harmonic'")
+            if model.dim != 2:
+                raise ConfigError("numerics.potential_operator = 'ghost_fluid' is 2D only; "
+                                 "use 'harmonic'")
+        eg = model.numerics.electric_gradient
+        if eg != "full" and model.dim != 2:
+            raise ConfigError(f"numerics.electric_gradient = {eg!r} is 2D only; use 'full'")
 
     def field_scale(self, t: float) -> float:
         """Factor on the electrode values at time t (1 after the ramp)."""
@@ -274,15 +293,20 @@ class ElectricField:
             psign, poff = self.ghost_map(model, ctx)
             sign_all = np.concatenate([np.ones(n), psign])
             off_all = np.concatenate([np.zeros(n), poff])
-            data, indices, indptr, extra = ops.assemble_laplacian(
-                nl.ptr, nl.col, nl.Fij, ctx.vol_all, coef[ctx.src_all], ctx.src_all,
-                sign_all, off_all, n, cache=nl.patterns)
-            A = csr_from_arrays(data, indices, indptr, n)
-            b = -extra
-        scale = float(np.max(np.abs(poff), initial=0.0)) * float(ops.max_abs(data))
-        self.solver.rtol = model.numerics.potential_rtol
-        self.solver.amg = self.amg or model.numerics.amg
-        phi, info = self.solver.solve(A, b, b_scale=scale * np.sqrt(n))
+            if model.numerics.potential_operator == "ghost_fluid":
+                A, b = self._ghost_fluid_system(model, ctx, coef, sign_all, off_all)
+                solver = self.solver_gf
+            else:
+                data, indices, indptr, extra = ops.assemble_laplacian(
+                    nl.ptr, nl.col, nl.Fij, ctx.vol_all, coef[ctx.src_all], ctx.src_all,
+                    sign_all, off_all, n, cache=nl.patterns)
+                A = csr_from_arrays(data, indices, indptr, n)
+                b = -extra
+                solver = self.solver
+        scale = float(np.max(np.abs(poff), initial=0.0)) * float(ops.max_abs(A.data))
+        solver.rtol = model.numerics.potential_rtol
+        solver.amg = self.amg or model.numerics.amg
+        phi, info = solver.solve(A, b, b_scale=scale * np.sqrt(n))
         model.timings["potential_amg_setup"] = model.timings.get("potential_amg_setup", 0.0) \
             + info.setup_s
         model.timings["potential_solve"] = model.timings.get("potential_solve", 0.0) \
@@ -294,6 +318,30 @@ class ElectricField:
             else:
                 self.fields(model, ctx, f * phi, (psign, f * poff), scale=f)
         return info
+
+    def _ghost_fluid_system(self, model, ctx, coef, sign_all, off_all):
+        """(A, b) of the ghost-fluid operator (:mod:`sphehd.physics.ghost_fluid`): the pair
+        Laplacian with k = 1 scaled row by row by k_i, plus the crossing pairs' ghost
+        corrections; the walls' ghosts as in the harmonic form."""
+        from .ghost_fluid import correction_matrix
+        import scipy.sparse as sp
+        nl = ctx.nl
+        n = nl.n
+        p = model.particles
+        data, indices, indptr, extra = ops.assemble_laplacian(
+            nl.ptr, nl.col, nl.Fij, ctx.vol_all, np.ones(len(ctx.src_all)), ctx.src_all,
+            sign_all, off_all, n, cache=nl.patterns)
+        K = csr_from_arrays(data, indices, indptr, n)
+        psi, nrm, kappa = self.levelset(p.x)
+        inside = psi < 0
+        if not inside.any() or inside.all():
+            raise ValueError("ghost-fluid potential: the level set has no interface "
+                             "among the particles")
+        side = int(np.bincount(p.phase[inside]).argmax())
+        C = correction_matrix(nl, p.x, ctx.vol_all, p.phase, coef, psi, nrm, kappa, side,
+                              model.h)
+        A = (sp.diags(coef, format="csr") @ K + C).tocsr()
+        return A, -(coef * extra)
 
     def _corners(self, ctx):
         """Ghosts mirrored across two or more Dirichlet walls (when corner_value is set)."""
@@ -333,8 +381,6 @@ class ElectricField:
         eps_all = eps[ctx.src_all]
         band0 = property_band(nl.ptr, nl.col, eps_all, model.prop("cond")[ctx.src_all], n)
         eg = model.numerics.electric_gradient
-        if eg != "full" and nl.x_all.shape[1] != 2:
-            raise ValueError(f"numerics.electric_gradient = {eg!r} is 2D only; use 'full'")
         if eg != "full":
             phase_all = model.particles.phase[ctx.src_all]
             g1 = ops.gradient_same_phase_2d(nl.ptr, nl.col, nl.x_all, nl.Fij, phi_all,
