@@ -59,7 +59,7 @@ class Numerics:
                                                  "resolution 48; off)")
     viscous_form: str = param("full", choices=("hu_adams", "full", "full_weighted"),
                               doc="viscous term: div(mu grad v) or div(mu (grad v + grad v^T))")
-    electric_force: str = param("balanced", choices=("balanced", "stress"),
+    electric_force: str = param("balanced", choices=("balanced", "stress", "traction"),
                                 doc="Maxwell-stress divergence form (physics/electric.py)")
     electric_gradient: str = param("full", choices=("full", "phase", "phase_normal"),
                                    doc="E = -grad phi at the interface: over all neighbours, "

@@ -182,7 +182,8 @@ def test_ghost_fluid_operator_is_exact_for_a_tilted_flat_jump(k_in):
     psi_of = lambda x: (x - x0) @ nv                              # noqa: E731
     parts.phase = (psi_of(parts.x) < 0).astype(np.int32)
 
-    def levelset(x):
+    def levelset(model, ctx):
+        x = model.particles.x
         return psi_of(x), np.tile(nv, (len(x), 1)), np.zeros(len(x))
 
     el = ElectricField({"y-": ScalarBC("dirichlet", 0.0), "y+": ScalarBC("dirichlet", 1.0)},
@@ -225,8 +226,8 @@ def test_ghost_fluid_operator_is_exact_for_a_tilted_flat_jump(k_in):
 
 def test_ghost_fluid_needs_a_level_set():
     with pytest.raises(ConfigError, match="potential_operator"):
-        run_case("ehd_drop", {"preset": "sd1", "resolution": 32,
-                              "potential_operator": "ghost_fluid"}, write=False, quiet=True)
+        run_case("ehd_couette", {"resolution": 16, "potential_operator": "ghost_fluid"},
+                 write=False, quiet=True)
 
 
 def test_ehd_cylinder_uniform_field_shows_the_ring_lattice_seam():
@@ -388,3 +389,66 @@ def test_one_sided_gradient_keeps_each_phase_field_up_to_the_interface(jitter):
     assert np.abs(one[rows] - exact[rows]).max() < 1e-9
     assert np.abs(full[rows, 0] - exact[rows, 0]).max() > 5.0     # smeared across
     assert np.array_equal(one[~rows], full[~rows])
+
+
+def test_star_levelset_recovers_the_drop_circle():
+    """The Fourier curve fitted to the crossing pairs' midpoints of a ring-lattice drop
+    (a = 12 dx) gives the signed distance, normal and curvature of the circle near it."""
+    from sphehd.cases._common import drop_particles
+    from sphehd.physics.ghost_fluid import star_levelset
+    dx = 1.0 / 12
+    c = np.array([2.0, 2.0])
+    parts = drop_particles((0.0, 0.0), (4.0, 4.0), dx, c, 1.0)
+    el = ElectricField({"y-": ScalarBC("dirichlet", 0.0), "y+": ScalarBC("dirichlet", 1.0)},
+                       force=False)
+    m = Model(parts, Box((0.0, 0.0), (4.0, 4.0)), dx,
+              [Fluid(rho=1.0, mu=1.0, eps=1.0, cond=1.0),
+               Fluid(rho=1.0, mu=1.0, eps=1.0, cond=2.0)], [el])
+    x = m.particles.x
+    psi, nrm, kappa = star_levelset(x, m.particles.phase, m.ctx.nl, dx)
+    r = np.linalg.norm(x - c, axis=1)
+    near = np.abs(psi) < 1e29                 # the particles of the crossing pairs
+    assert near.sum() > 200 and np.all(np.abs(r[near] - 1.0) < 2.1 * m.h)
+    assert np.abs(psi[near] - (r[near] - 1.0)).max() < 0.01 * dx
+    assert np.abs(nrm[near] - (x[near] - c) / r[near, None]).max() < 0.01
+    assert np.abs(kappa[near] - 1.0).max() < 0.01
+
+
+@pytest.mark.filterwarnings("ignore:numerics.potential_operator")
+@pytest.mark.parametrize("op,ef", [("ghost_fluid", "traction"), ("harmonic", "traction")])
+def test_traction_force_moments_match_the_interface_stress_jump(op, ef):
+    """SD1 at t = 0, resolution 80 (a = 10 dx), electric_force = "traction": the cos 2
+    theta moment of the normal force and the sin 2 theta moment of the tangential force
+    against the Maxwell-stress jump of a circular drop whose interior field E_in is
+    uniform (taken as measured inside, so the box's images drop out):
+    tau_n = eps_b E_in^2 [(R^2 + 1 - 2 S) cos 2 theta + R^2 - 1] / 4,
+    tau_t = eps_b E_in^2 (R - S) sin 2 theta / 2 (with theta from the field axis).
+    Measured (session 10): normal +3.4 % / -0.9 %, tangential -4.1 % / -6.6 % (harmonic /
+    ghost-fluid potential); the default balanced stress divergence reads +17 % / +34 %."""
+    from sphehd.cases import ehd_drop
+    from sphehd.runner import split_overrides
+    params, num = split_overrides(ehd_drop, {"preset": "sd1", "resolution": 80,
+                                             "potential_operator": op,
+                                             "electric_force": ef})
+    sim = ehd_drop.build(params, num)
+    m = sim.model
+    el = [t for t in m.terms if getattr(t, "name", "") == "electric"][0]
+    el.stage(m, m.ctx)
+    x = m.particles.x
+    c = x[m.particles.phase == 1].mean(axis=0)
+    d = x - c
+    r = np.linalg.norm(d, axis=1)
+    th = np.arctan2(d[:, 0], d[:, 1])
+    er = d / r[:, None]
+    et = np.column_stack([er[:, 1], -er[:, 0]])
+    f = m.ctx.f_e
+    V = m.particles.vol
+    a = params.R_drop
+    E_in = np.linalg.norm(m.ctx.E[r < a - 2 * m.h], axis=1).mean()
+    S, R, eps_b = 0.5, 2.0, 0.6
+    normal = np.sum(V * (f * er).sum(1) * np.cos(2 * th))
+    tangential = np.sum(V * (f * et).sum(1) * np.sin(2 * th))
+    normal_ref = np.pi * a * eps_b * E_in ** 2 * (R * R + 1 - 2 * S) / 4
+    tangential_ref = np.pi * a * eps_b * E_in ** 2 * (R - S) / 2
+    assert normal == pytest.approx(normal_ref, rel=0.05)
+    assert abs(tangential) == pytest.approx(tangential_ref, rel=0.10)

@@ -51,6 +51,9 @@ class Params:
     layout: str = param("rings", choices=("rings", "rings_relaxed"),
                         doc="rings around the inclusion (rings_relaxed: relaxed seam and a "
                             "lattice core; see cases._common.ring_lattice)")
+    levelset: str = param("exact", choices=("exact", "fitted"),
+                          doc="interface for the ghost-fluid operator: the exact circle, or "
+                              "fitted to the particles as for a drop")
 
     def validate(self):
         if self.resolution / self.L_over_a < 4:
@@ -75,7 +78,7 @@ def build(p: Params, numerics=None) -> Simulation:
               Fluid(rho=1.0, mu=1.0, eps=1.0, cond=p.R_ratio)]
     el = ElectricField({"y-": ScalarBC("dirichlet", p.E0 * L / 2),
                         "y+": ScalarBC("dirichlet", -p.E0 * L / 2)}, force=False,
-                       levelset=lambda x: circle_levelset(x, c, p.a))
+                       levelset=_levelset(p, c))
     model = Model(parts, Box((0.0, 0.0), (L, L)), dx, fluids, [el], numerics=numerics)
     sim = Simulation(model, 0.0)
     sim.params = p
@@ -91,6 +94,16 @@ def circle_levelset(x, center, a):
     r = np.linalg.norm(d, axis=1)
     r = np.where(r > 0, r, a)            # the centre: any unit normal
     return r - a, d / r[:, None], np.full(len(r), 1.0 / a)
+
+
+def _levelset(p: Params, c):
+    """The exact circle, or with ``levelset = "fitted"`` the one reconstructed from the
+    particles as for a drop (:func:`sphehd.physics.ghost_fluid.star_levelset`)."""
+    if p.levelset == "fitted":
+        from ..physics.ghost_fluid import star_levelset
+        return lambda model, ctx: star_levelset(model.particles.x, model.particles.phase,
+                                                ctx.nl, model.dx)
+    return lambda model, ctx: circle_levelset(model.particles.x, c, p.a)
 
 
 def numerics_overrides(p: Params) -> dict:

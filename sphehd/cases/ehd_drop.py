@@ -313,6 +313,23 @@ def circulation_inner_ratio(pr, h, a) -> float:
         else float("nan")
 
 
+GHOST_FLUID_WARNING = (
+    "numerics.potential_operator = 'ghost_fluid' on ehd_drop is experimental: its potential "
+    "is more accurate (interior field of SD4 at t = 0, resolution 80: -0.8 % against "
+    "+2.1 % with the harmonic mean), but the Maxwell-stress force, computed from the "
+    "full-support E across the interface, then falls short, so the drops deform less: "
+    "SD1 at 80 D = 0.0564 (harmonic 0.0614, Basilisk 0.0631), SD4 about -0.035 (harmonic "
+    "-0.0639, Basilisk -0.066); session 10")
+
+
+def _drop_levelset(model, ctx):
+    """Level set of the drop for ``potential_operator = "ghost_fluid"``: a Fourier curve
+    fitted to the particles (:func:`sphehd.physics.ghost_fluid.star_levelset`).
+    Experimental (:data:`GHOST_FLUID_WARNING`)."""
+    from ..physics.ghost_fluid import star_levelset
+    return star_levelset(model.particles.x, model.particles.phase, ctx.nl, model.dx)
+
+
 def numerics_overrides(p: Params) -> dict:
     return {**SLOW_FLOW_SHIFT, "void_relax": 0.2}
 
@@ -329,6 +346,9 @@ docs/status.md were made with 0.05."""
 
 
 def build(p: Params, numerics=None) -> Simulation:
+    if numerics is not None and numerics.potential_operator == "ghost_fluid" and p.E0 > 0:
+        import warnings
+        warnings.warn(GHOST_FLUID_WARNING, stacklevel=2)
     eps_d, cond_d, eps_b, cond_b, gamma, overridden = materials(p)
     L = p.L_over_R * p.R_drop
     dx = L / p.resolution
@@ -349,7 +369,7 @@ def build(p: Params, numerics=None) -> Simulation:
     if p.E0 > 0:
         terms.append(ElectricField({"y-": ScalarBC("dirichlet", 0.0),
                                     "y+": ScalarBC("dirichlet", p.E0 * L)}, mode=p.mode,
-                                   ramp=p.ramp_periods * T2))
+                                   ramp=p.ramp_periods * T2, levelset=_drop_levelset))
     model = Model(parts, box, dx, fluids, terms,
                   bcs=FieldBCs(pressure=pres), numerics=numerics,
                   geometry=InterfaceGeometry())

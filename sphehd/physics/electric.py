@@ -49,7 +49,11 @@ their sources, and the same :func:`sphehd.linalg.solve` as the PPE (CG + AMG, to
   div T = q E vanishes identically (uniform eps/cond, div(cond grad phi) = 0), while its
   discretisation does not where the field is singular. In the continuum both equal
   q E - 1/2 |E|^2 grad eps (:func:`point_force`; compared in the tests away from the
-  interface).
+  interface). ``"traction"`` (experimental, session 10): the jump [T.n] from one-sided
+  fields, applied on the interface as the CSF is (:meth:`ElectricField._traction`). At
+  t = 0 on SD1 (resolution 80) the balanced form's cos 2 theta normal and sin 2 theta
+  tangential moments are 17 % and 34 % above the stress jump of the drop's interior
+  field, the traction's within 7 %.
 
 Time-step bound: no electric relaxation bound applies (charge relaxation is
 instantaneous in this model); the force enters through the body-force bound
@@ -193,6 +197,26 @@ def property_band(ptr, col, a_all, b_all, n):
 
 
 @njit(parallel=True, cache=True)
+def _side_mean(ptr, col, w, v_all, phase_all, side, rows, n):
+    """Kernel-weighted mean of ``v_all`` over the neighbours of phase ``side`` (rows only)."""
+    out = np.zeros((n, v_all.shape[1]))
+    for i in prange(n):
+        if not rows[i]:
+            continue
+        s = 0.0
+        for k in range(ptr[i], ptr[i + 1]):
+            j = col[k]
+            if phase_all[j] == side:
+                s += w[k]
+                for a in range(v_all.shape[1]):
+                    out[i, a] += w[k] * v_all[j, a]
+        if s > 0:
+            for a in range(v_all.shape[1]):
+                out[i, a] /= s
+    return out
+
+
+@njit(parallel=True, cache=True)
 def dilate(ptr, col, mask_all, n):
     """mask grown by one kernel support."""
     out = np.zeros(n, dtype=np.bool_)
@@ -254,7 +278,7 @@ class ElectricField:
         self.solver = LinearSolver("potential", method="cg", amg=amg or "rs", rtol=1e-8,
                                    extrapolate=True)
         self.last_amax = 0.0
-        self.levelset = levelset  # x -> (psi, grad psi, kappa): numerics.potential_operator
+        self.levelset = levelset  # (model, ctx) -> (psi, grad psi, kappa), ghost_fluid
         self.solver_gf = LinearSolver("potential", method="bicgstab", amg=amg or "rs",
                                       rtol=1e-8, extrapolate=True)
 
@@ -263,12 +287,13 @@ class ElectricField:
         op = model.numerics.potential_operator
         if op == "ghost_fluid":
             if self.levelset is None:
-                raise ConfigError("numerics.potential_operator = 'ghost_fluid' needs a level "
-                                 "set of the interface, which only ehd_cylinder supplies "
-                                 "(the exact circle); use 'harmonic'")
+                raise ConfigError("numerics.potential_operator = 'ghost_fluid' needs a "
+                                  "level set of the interface, which only ehd_cylinder and "
+                                  "ehd_drop supply (a circle, a fitted star-shaped curve); "
+                                  "use 'harmonic'")
             if model.dim != 2:
                 raise ConfigError("numerics.potential_operator = 'ghost_fluid' is 2D only; "
-                                 "use 'harmonic'")
+                                  "use 'harmonic'")
         eg = model.numerics.electric_gradient
         if eg != "full" and model.dim != 2:
             raise ConfigError(f"numerics.electric_gradient = {eg!r} is 2D only; use 'full'")
@@ -332,7 +357,7 @@ class ElectricField:
             nl.ptr, nl.col, nl.Fij, ctx.vol_all, np.ones(len(ctx.src_all)), ctx.src_all,
             sign_all, off_all, n, cache=nl.patterns)
         K = csr_from_arrays(data, indices, indptr, n)
-        psi, nrm, kappa = self.levelset(p.x)
+        psi, nrm, kappa = self.levelset(model, ctx)
         inside = psi < 0
         if not inside.any() or inside.all():
             raise ValueError("ghost-fluid potential: the level set has no interface "
@@ -377,6 +402,7 @@ class ElectricField:
         phi_all = g.extend(phi, *pmap)
         gphi = ops.gradient(nl.ptr, nl.col, nl.x_all, nl.Fij, phi_all, ctx.vol_all, n,
                             ctx.Linv, True)
+        gphi_full = gphi
         eps = model.prop("eps")
         eps_all = eps[ctx.src_all]
         band0 = property_band(nl.ptr, nl.col, eps_all, model.prop("cond")[ctx.src_all], n)
@@ -407,10 +433,13 @@ class ElectricField:
         q = ops.divergence(nl.ptr, nl.col, nl.x_all, nl.Fij,
                            eps_all[:, None] * E_all, ctx.vol_all, n, ctx.Linv, True)
         T_all = maxwell_stress(E_all, eps_all)
-        band = dilate(nl.ptr, nl.col, band0[ctx.src_all], n)
-        acc = stress_divergence(nl.ptr, nl.col, nl.x_all, nl.Fij, T_all, ctx.vol_all,
-                                ctx.rho_all, n, ctx.Linv,
-                                model.numerics.electric_force == "balanced", rows=band)
+        if model.numerics.electric_force == "traction":
+            acc = self._traction(model, ctx, phi_all, gphi_full, band0)
+        else:
+            band = dilate(nl.ptr, nl.col, band0[ctx.src_all], n)
+            acc = stress_divergence(nl.ptr, nl.col, nl.x_all, nl.Fij, T_all, ctx.vol_all,
+                                    ctx.rho_all, n, ctx.Linv,
+                                    model.numerics.electric_force == "balanced", rows=band)
         # where eps and cond are uniform over the kernel support, div T = q E = 0 exactly
         # (div(cond grad phi) = 0 with eps/cond uniform); the discrete stress divergence
         # is not, and where the field is singular (an electrode meeting a grounded wall at
@@ -429,6 +458,57 @@ class ElectricField:
         p.fields["E"] = E
         p.fields["q"] = q
         p.fields["f_e"] = ctx.f_e
+
+    def _traction(self, model, ctx, phi_all, gphi_full, band0):
+        """Electric force as an interface traction (``numerics.electric_force =
+        "traction"``, experimental, 2D, two phases): with eps and cond uniform in each
+        phase the bulk force q E - 1/2 |E|^2 grad eps vanishes and div T is the jump
+        [T.n] = (T_O - T_S).n on the interface (n from the drop S = phase 1 into the bulk
+        O = phase 0). The drop side's field E_S comes from the one-sided gradient
+        (:func:`sphehd.operators.gradient_same_phase_2d`; on bulk particles the kernel
+        mean of their drop neighbours' E_S), the bulk side's from the jump conditions
+        (E_t continuous; cond_S E_n,S = cond_O E_n,O, or eps for the perfect mode):
+
+            tau_n = eps_O (E_n,O^2 - E_t^2)/2 - eps_S (E_n,S^2 - E_t^2)/2,
+            tau_t = (eps_O E_n,O - eps_S E_n,S) E_t.
+
+        The normal part is applied as the balanced CSF is, the pair form of the pressure
+        force with -tau_n in place of gamma kappa (:func:`surface_tension.csf_balanced`),
+        so a uniform tau_n is held by a pressure jump; the tangential part as the
+        Marangoni force, tau_t t |grad C| / rho."""
+        from .surface_tension import csf_balanced
+        nl = ctx.nl
+        n = nl.n
+        p = model.particles
+        if len(model.fluids) != 2 or nl.x_all.shape[1] != 2:
+            raise ValueError("electric_force = 'traction' needs two phases in 2D")
+        phase_all = p.phase[ctx.src_all]
+        g1 = ops.gradient_same_phase_2d(nl.ptr, nl.col, nl.x_all, nl.Fij, phi_all,
+                                        ctx.vol_all, phase_all, band0, gphi_full)
+        gC = ctx.gradC
+        mag = ops.row_norm(gC)
+        rows = band0 & (mag > 0)
+        ES = np.where((p.phase == 1)[:, None], -g1, 0.0)
+        g = ctx.ghosts
+        ES_all = np.concatenate([ES, g.reflection_signs() * ES[g.src]])   # vectors: R E
+        ES = np.where((p.phase == 1)[:, None], ES,
+                      _side_mean(nl.ptr, nl.col, nl.w, ES_all, phase_all, 1, rows, n))
+        nS = np.zeros_like(gC)
+        nS[rows] = -gC[rows] / mag[rows, None]
+        fS, fO = model.fluids[1], model.fluids[0]
+        ratio = fS.cond / fO.cond if self.mode == "leaky" else fS.eps / fO.eps
+        EnS = (ES * nS).sum(axis=1)
+        Et_vec = ES - EnS[:, None] * nS
+        Et2 = (Et_vec ** 2).sum(axis=1)
+        EnO = ratio * EnS
+        tau_n = 0.5 * fO.eps * (EnO ** 2 - Et2) - 0.5 * fS.eps * (EnS ** 2 - Et2)
+        tau_n = np.where(rows, tau_n, 0.0)
+        an = csf_balanced(nl.ptr, nl.col, nl.x_all, nl.Fij, ctx.C_all, (-tau_n)[ctx.src_all],
+                          rows[ctx.src_all], ctx.vol_all, ctx.rho_all,
+                          np.ones(len(ctx.src_all)), n, ctx.Linv)
+        ft = ((fO.eps * EnO - fS.eps * EnS) * mag)[:, None] * Et_vec
+        ft[~rows] = 0.0
+        return an + ft / p.rho[:, None]
 
     # -- momentum term ----------------------------------------------------------------
     def acceleration(self, model, ctx):

@@ -38,7 +38,9 @@ not converge there. Not understood further; the enclosed phase is a choice that 
 for an inclusion or a drop in a uniform field, whose interior field is nearly uniform.
 
 Needs a level set: psi (signed distance, < 0 in the enclosed phase), its unit gradient
-and kappa at the foot point of every particle; ``ehd_cylinder`` supplies the exact circle.
+and kappa at the foot point of every particle; ``ehd_cylinder`` supplies the exact circle
+(or, with ``levelset=fitted``, the drops' reconstruction, which reproduces its errors to
+0.01 %), ``ehd_drop`` a Fourier curve fitted to the particles (:func:`star_levelset`).
 Pairs with wall ghosts keep k_i without a correction (an interface at a wall is not
 handled). 2D only.
 """
@@ -173,3 +175,77 @@ def correction_matrix(nl, x, vol_all, phase, kcoef, psi, nrm, kappa, side, h):
         raise ValueError(f"ghost-fluid potential: particle {i} at {x[i].tolist()} has "
                          "fewer than 5 neighbours of the enclosed phase for its fit")
     return sp.csr_matrix((vals[:e], (rows[:e], cols[:e])), shape=(n, n))
+
+
+def star_levelset(x, phase, nl, dx, side=1, modes=None, pair_max=1.2):
+    """(psi, grad psi, kappa) of a star-shaped interface around the phase ``side`` (a drop),
+    reconstructed from the particles.
+
+    Interface points: the midpoints of the pairs of particles of different phase closer
+    than ``pair_max`` dx (on the drops' ring lattice these lie on the circle to
+    O(dx^2 / a)); a Fourier series r(theta) = a_0 + sum_m (a_m cos m theta + b_m sin m
+    theta) about the phase's centroid is fitted to them by least squares (``modes``
+    terms, default min(16, points / 8)). For each particle the foot point on the curve
+    (the closest point, by Newton's method in theta), the signed distance (< 0 inside),
+    the outward unit normal and the curvature kappa = (r^2 + 2 r'^2 - r r'') /
+    (r^2 + r'^2)^(3/2) there, for the particles of the crossing pairs (the others get
+    psi = -/+ 1e30 and a zero normal). Not for shapes that are not star-shaped about the centroid
+    (break-up, a drop against a wall)."""
+    n = nl.n
+    ptr, col = nl.ptr, nl.col
+    ins = phase == side
+    if not ins.any() or ins.all():
+        raise ValueError("star_levelset: no interface (one phase only)")
+    cen = x[ins].mean(axis=0)
+    rows = np.repeat(np.arange(n), np.diff(ptr[:n + 1]))
+    cols = col[:ptr[n]]
+    real = cols < n
+    rows, cols = rows[real], cols[real]
+    keep = ins[rows] & ~ins[cols]
+    rows, cols = rows[keep], cols[keep]
+    band = np.zeros(n, dtype=bool)     # the particles of the crossing pairs: the only
+    band[rows] = True                  # ones whose psi the ghost-fluid operator reads
+    band[cols] = True
+    d = np.linalg.norm(x[rows] - x[cols], axis=1)
+    keep = d < pair_max * dx
+    pts = 0.5 * (x[rows[keep]] + x[cols[keep]]) - cen
+    if len(pts) < 16:
+        raise ValueError(f"star_levelset: {len(pts)} interface points, too few to fit")
+    th = np.arctan2(pts[:, 1], pts[:, 0])
+    rho = np.linalg.norm(pts, axis=1)
+    M = int(modes) if modes is not None else int(min(16, len(pts) // 8))
+    m = np.arange(1, M + 1)
+    basis = np.hstack([np.ones((len(th), 1)), np.cos(np.outer(th, m)), np.sin(np.outer(th, m))])
+    coef, *_ = np.linalg.lstsq(basis, rho, rcond=None)
+    a0, ac, bs = coef[0], coef[1:M + 1], coef[M + 1:]
+
+    def curve(t):
+        c, s = np.cos(np.outer(t, m)), np.sin(np.outer(t, m))
+        r = a0 + c @ ac + s @ bs
+        r1 = -s @ (m * ac) + c @ (m * bs)
+        r2 = -c @ (m * m * ac) - s @ (m * m * bs)
+        return r, r1, r2
+
+    rel = x[band] - cen
+    t = np.arctan2(rel[:, 1], rel[:, 0])
+    for _ in range(6):       # Newton on g(t) = (P(t) - x) . P'(t) = 0
+        r, r1, r2 = curve(t)
+        ct, st = np.cos(t), np.sin(t)
+        P = np.column_stack([r * ct, r * st])
+        P1 = np.column_stack([r1 * ct - r * st, r1 * st + r * ct])
+        P2 = np.column_stack([(r2 - r) * ct - 2 * r1 * st, (r2 - r) * st + 2 * r1 * ct])
+        dP = P - rel
+        g = (dP * P1).sum(axis=1)
+        g1 = (P1 * P1).sum(axis=1) + (dP * P2).sum(axis=1)
+        t = t - g / np.where(np.abs(g1) > 0, g1, 1.0)
+    r, r1, r2 = curve(t)
+    ct, st = np.cos(t), np.sin(t)
+    P = np.column_stack([r * ct, r * st])
+    q = np.sqrt(r * r + r1 * r1)
+    psi = np.where(ins, -1e30, 1e30)
+    nrm = np.zeros_like(x)
+    kappa = np.zeros(n)
+    nrm[band] = np.column_stack([r * ct + r1 * st, r * st - r1 * ct]) / q[:, None]
+    psi[band] = ((rel - P) * nrm[band]).sum(axis=1)
+    kappa[band] = (r * r + 2 * r1 * r1 - r * r2) / q ** 3
+    return psi, nrm, kappa
