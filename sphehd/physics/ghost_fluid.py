@@ -54,6 +54,10 @@ from numba import njit
 def _fit_row(ptr, col, x, phase, l, side, n, h, y, nrm_y, cols_out, vals_out, start, coef):
     """Write the entries of coef * n.grad phi^S(y) (fit around x_l) from ``start``;
     returns the new end. Entries: the fit's neighbours and l itself."""
+    nk = ptr[l + 1] - ptr[l]
+    ms = np.empty(nk, dtype=np.int64)
+    P = np.empty((nk, 5))                 # (rx, ry, rx^2/2, rx ry, ry^2/2), r = (x_m - x_l)/h
+    w = np.empty(nk)
     M = np.zeros((5, 5))
     cnt = 0
     for k in range(ptr[l], ptr[l + 1]):
@@ -65,12 +69,16 @@ def _fit_row(ptr, col, x, phase, l, side, n, h, y, nrm_y, cols_out, vals_out, st
         q = 0.5 * np.sqrt(rx * rx + ry * ry)
         if q >= 1.0:
             continue
-        w = (1.0 - q) ** 4 * (1.0 + 4.0 * q)
-        p0, p1, p2, p3, p4 = rx, ry, 0.5 * rx * rx, rx * ry, 0.5 * ry * ry
-        pv = (p0, p1, p2, p3, p4)
+        ms[cnt] = m
+        P[cnt, 0] = rx
+        P[cnt, 1] = ry
+        P[cnt, 2] = 0.5 * rx * rx
+        P[cnt, 3] = rx * ry
+        P[cnt, 4] = 0.5 * ry * ry
+        w[cnt] = (1.0 - q) ** 4 * (1.0 + 4.0 * q)
         for a in range(5):
             for b in range(5):
-                M[a, b] += w * pv[a] * pv[b]
+                M[a, b] += w[cnt] * P[cnt, a] * P[cnt, b]
         cnt += 1
     if cnt < 5:
         return -1
@@ -83,27 +91,16 @@ def _fit_row(ptr, col, x, phase, l, side, n, h, y, nrm_y, cols_out, vals_out, st
     qv[3] = nrm_y[0] * dy_ + nrm_y[1] * dx_
     qv[4] = nrm_y[1] * dy_
     z = np.linalg.solve(M, qv) / h          # n.grad phi(y) = sum_m w_m (z . p_m) (phi_m - phi_l)
-    e = start
     tot = 0.0
-    for k in range(ptr[l], ptr[l + 1]):
-        m = col[k]
-        if m >= n or phase[m] != side:
-            continue
-        rx = (x[m, 0] - x[l, 0]) / h
-        ry = (x[m, 1] - x[l, 1]) / h
-        q = 0.5 * np.sqrt(rx * rx + ry * ry)
-        if q >= 1.0:
-            continue
-        w = (1.0 - q) ** 4 * (1.0 + 4.0 * q)
-        c = coef * w * (z[0] * rx + z[1] * ry + z[2] * 0.5 * rx * rx + z[3] * rx * ry
-                        + z[4] * 0.5 * ry * ry)
-        cols_out[e] = m
-        vals_out[e] = c
+    for a in range(cnt):
+        c = coef * w[a] * (z[0] * P[a, 0] + z[1] * P[a, 1] + z[2] * P[a, 2] + z[3] * P[a, 3]
+                           + z[4] * P[a, 4])
+        cols_out[start + a] = ms[a]
+        vals_out[start + a] = c
         tot += c
-        e += 1
-    cols_out[e] = l
-    vals_out[e] = -tot
-    return e + 1
+    cols_out[start + cnt] = l
+    vals_out[start + cnt] = -tot
+    return start + cnt + 1
 
 
 @njit(cache=True)
