@@ -452,3 +452,13 @@ def test_traction_force_moments_match_the_interface_stress_jump(op, ef):
     tangential_ref = np.pi * a * eps_b * E_in ** 2 * (R - S) / 2
     assert normal == pytest.approx(normal_ref, rel=0.05)
     assert abs(tangential) == pytest.approx(tangential_ref, rel=0.10)
+
+
+def test_traction_force_needs_two_phases():
+    from sphehd.numerics import Numerics
+    dx = 1.0 / 8
+    parts = lattice_particles((0.0, 0.0), (1.0, 1.0), dx)
+    el = ElectricField({"y-": ScalarBC("dirichlet", 0.0), "y+": ScalarBC("dirichlet", 1.0)})
+    with pytest.raises(ConfigError, match="electric_force"):
+        Model(parts, Box((0.0, 0.0), (1.0, 1.0)), dx, [Fluid(rho=1.0, mu=1.0, eps=2.0, cond=3.0)],
+              [el], numerics=Numerics(electric_force="traction"))

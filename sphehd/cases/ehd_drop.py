@@ -319,7 +319,8 @@ GHOST_FLUID_WARNING = (
     "+2.1 % with the harmonic mean), but the Maxwell-stress force, computed from the "
     "full-support E across the interface, then falls short, so the drops deform less: "
     "SD1 at 80 D = 0.0564 (harmonic 0.0614, Basilisk 0.0631), SD4 about -0.035 (harmonic "
-    "-0.0639, Basilisk -0.066); session 10")
+    "-0.0639, Basilisk -0.066); with electric_force = 'traction' SD1 is 0.0640 but SD4 "
+    "deforms at half the rate and drifts (session 10)")
 
 
 def _drop_levelset(model, ctx):

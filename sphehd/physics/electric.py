@@ -297,6 +297,10 @@ class ElectricField:
         eg = model.numerics.electric_gradient
         if eg != "full" and model.dim != 2:
             raise ConfigError(f"numerics.electric_gradient = {eg!r} is 2D only; use 'full'")
+        if model.numerics.electric_force == "traction" and (len(model.fluids) != 2
+                                                            or model.dim != 2):
+            raise ConfigError("numerics.electric_force = 'traction' needs two phases in 2D "
+                              f"(here {len(model.fluids)} in {model.dim}D); use 'balanced'")
 
     def field_scale(self, t: float) -> float:
         """Factor on the electrode values at time t (1 after the ramp)."""
@@ -402,15 +406,17 @@ class ElectricField:
         phi_all = g.extend(phi, *pmap)
         gphi = ops.gradient(nl.ptr, nl.col, nl.x_all, nl.Fij, phi_all, ctx.vol_all, n,
                             ctx.Linv, True)
-        gphi_full = gphi
         eps = model.prop("eps")
         eps_all = eps[ctx.src_all]
         band0 = property_band(nl.ptr, nl.col, eps_all, model.prop("cond")[ctx.src_all], n)
         eg = model.numerics.electric_gradient
-        if eg != "full":
+        traction = model.numerics.electric_force == "traction"
+        g1 = None
+        if eg != "full" or traction:
             phase_all = model.particles.phase[ctx.src_all]
             g1 = ops.gradient_same_phase_2d(nl.ptr, nl.col, nl.x_all, nl.Fij, phi_all,
                                             ctx.vol_all, phase_all, band0, gphi)
+        if eg != "full":
             gC = getattr(ctx, "gradC", None)
             if eg == "phase_normal" and gC is not None:
                 mag = ops.row_norm(gC)
@@ -432,10 +438,10 @@ class ElectricField:
         E_all = g.extend(E, gsign, -goff)
         q = ops.divergence(nl.ptr, nl.col, nl.x_all, nl.Fij,
                            eps_all[:, None] * E_all, ctx.vol_all, n, ctx.Linv, True)
-        T_all = maxwell_stress(E_all, eps_all)
-        if model.numerics.electric_force == "traction":
-            acc = self._traction(model, ctx, phi_all, gphi_full, band0)
+        if traction:
+            acc = self._traction(model, ctx, g1, band0)
         else:
+            T_all = maxwell_stress(E_all, eps_all)
             band = dilate(nl.ptr, nl.col, band0[ctx.src_all], n)
             acc = stress_divergence(nl.ptr, nl.col, nl.x_all, nl.Fij, T_all, ctx.vol_all,
                                     ctx.rho_all, n, ctx.Linv,
@@ -459,12 +465,12 @@ class ElectricField:
         p.fields["q"] = q
         p.fields["f_e"] = ctx.f_e
 
-    def _traction(self, model, ctx, phi_all, gphi_full, band0):
+    def _traction(self, model, ctx, g1, band0):
         """Electric force as an interface traction (``numerics.electric_force =
         "traction"``, experimental, 2D, two phases): with eps and cond uniform in each
         phase the bulk force q E - 1/2 |E|^2 grad eps vanishes and div T is the jump
         [T.n] = (T_O - T_S).n on the interface (n from the drop S = phase 1 into the bulk
-        O = phase 0). The drop side's field E_S comes from the one-sided gradient
+        O = phase 0). The drop side's field E_S comes from the one-sided gradient ``g1``
         (:func:`sphehd.operators.gradient_same_phase_2d`; on bulk particles the kernel
         mean of their drop neighbours' E_S), the bulk side's from the jump conditions
         (E_t continuous; cond_S E_n,S = cond_O E_n,O, or eps for the perfect mode):
@@ -480,11 +486,7 @@ class ElectricField:
         nl = ctx.nl
         n = nl.n
         p = model.particles
-        if len(model.fluids) != 2 or nl.x_all.shape[1] != 2:
-            raise ValueError("electric_force = 'traction' needs two phases in 2D")
         phase_all = p.phase[ctx.src_all]
-        g1 = ops.gradient_same_phase_2d(nl.ptr, nl.col, nl.x_all, nl.Fij, phi_all,
-                                        ctx.vol_all, phase_all, band0, gphi_full)
         gC = ctx.gradC
         mag = ops.row_norm(gC)
         rows = band0 & (mag > 0)
