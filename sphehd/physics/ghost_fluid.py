@@ -186,16 +186,15 @@ def star_levelset(x, phase, nl, dx, side=1, modes=None, pair_max=1.2):
     (the closest point, by Newton's method in theta), the signed distance (< 0 inside),
     the outward unit normal and the curvature kappa = (r^2 + 2 r'^2 - r r'') /
     (r^2 + r'^2)^(3/2) there, for the particles of the crossing pairs (the others get
-    psi = -/+ 1e30 and a zero normal). Not for shapes that are not star-shaped about the centroid
-    (break-up, a drop against a wall)."""
+    psi = -/+ 1e30 and a zero normal). Not for shapes that are not star-shaped about the
+    centroid (break-up, a drop against a wall)."""
     n = nl.n
-    ptr, col = nl.ptr, nl.col
     ins = phase == side
     if not ins.any() or ins.all():
         raise ValueError("star_levelset: no interface (one phase only)")
     cen = x[ins].mean(axis=0)
-    rows = np.repeat(np.arange(n), np.diff(ptr[:n + 1]))
-    cols = col[:ptr[n]]
+    rows = nl.rows()
+    cols = nl.col[:len(rows)]
     real = cols < n
     rows, cols = rows[real], cols[real]
     keep = ins[rows] & ~ins[cols]
