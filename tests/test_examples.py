@@ -60,3 +60,25 @@ def test_ehd_circulation_figure_from_a_run(tmp_path):
     png = tmp_path / "circ.png"
     ehd_circulation.main([str(rd), "--out", str(png)])
     assert png.stat().st_size > 10000
+
+
+def test_ehd_dcae_table_and_figure(tmp_path, capsys):
+    # D / Ca_E against E0 from two short runs: the printed rows carry each run's own
+    # Ca_E = eps_b E0^2 a / gamma (a quarter at half the field) and the theory column
+    from sphehd.runner import run_case
+    sys.path.insert(0, str(ROOT / "examples"))
+    import ehd_dcae
+    runs = []
+    for E0 in (1.0, 0.5):
+        rd = tmp_path / f"sd1-E{E0}"
+        run_case("ehd_drop", {"preset": "sd1", "E0": E0, "resolution": 32, "t_end": 1.0,
+                              "steady_stop": False}, out=rd, quiet=True)
+        runs.append(str(rd))
+    png = tmp_path / "dcae.png"
+    ehd_dcae.main(runs + ["--out", str(png)])
+    rows = [r for r in capsys.readouterr().out.splitlines() if r.startswith(f"| {tmp_path}")]
+    assert len(rows) == 2
+    ca = [float(r.split("|")[7]) for r in rows]
+    assert abs(max(ca) / min(ca) - 4.0) < 1e-9
+    assert all(abs(float(r.split("|")[10]) - 0.2037) < 5e-4 for r in rows)
+    assert png.stat().st_size > 10000
