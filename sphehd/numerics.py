@@ -61,10 +61,11 @@ class Numerics:
                               doc="viscous term: div(mu grad v) or div(mu (grad v + grad v^T))")
     electric_force: str = param("balanced", choices=("balanced", "stress", "traction"),
                                 doc="Maxwell-stress divergence form (physics/electric.py)")
-    electric_gradient: str = param("full", choices=("full", "phase", "phase_normal"),
+    electric_gradient: str = param("phase_normal", choices=("full", "phase", "phase_normal"),
                                    doc="E = -grad phi at the interface: over all neighbours, "
                                        "one-sided over the row's own phase, or one-sided "
-                                       "in its normal component only (physics/electric.py)")
+                                       "in its normal component only (the default since "
+                                       "session 11; 2D; physics/electric.py)")
     potential_operator: str = param("harmonic", choices=("harmonic", "ghost_fluid"),
                                     doc="div(cond grad phi) across the interface: pair "
                                         "Laplacian with the harmonic mean, or the ghost-"

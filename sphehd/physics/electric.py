@@ -33,7 +33,10 @@ their sources, and the same :func:`sphehd.linalg.solve` as the PPE (CG + AMG, to
   component (n from the colour gradient) one-sided and keeps the full-support tangential
   component, which is continuous across the interface: the same circulation (0.95), and
   at resolution 80 SD5's sideways drift reaches 0.5 a at t = 206 s (235 s with "full",
-  148 s with "phase").
+  148 s with "phase"). ``"phase_normal"`` is the default since session 11 (SD1 at 240:
+  -0.4 % against Basilisk, "full" -1.8 %; SD4 at 240 about -10.6 %, "full" -13.8 %; the
+  mean error of SD1-SD5 at 80 3.7 %, "full" 4.8 %; SPEC V4's surface velocity within
+  15 %, "full" 28 % low); 2D only, so a 3D model must set ``"full"``.
 * Free charge: q = div(eps E) (corrected difference divergence); in the perfect mode the
   model has no free charge and q is reported as computed (round-off level in the bulk).
 * Force: divergence of the Maxwell stress T = eps (E E - 1/2 |E|^2 I) (SPEC 1-2), with T
@@ -296,7 +299,9 @@ class ElectricField:
                                   "use 'harmonic'")
         eg = model.numerics.electric_gradient
         if eg != "full" and model.dim != 2:
-            raise ConfigError(f"numerics.electric_gradient = {eg!r} is 2D only; use 'full'")
+            raise ConfigError(f"numerics.electric_gradient = {eg!r} (the default is "
+                              f"'phase_normal') is 2D only; set electric_gradient = 'full' "
+                              f"for a {model.dim}D model")
         if model.numerics.electric_force == "traction" and (len(model.fluids) != 2
                                                             or model.dim != 2):
             raise ConfigError("numerics.electric_force = 'traction' needs two phases in 2D "
