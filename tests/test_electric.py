@@ -462,3 +462,17 @@ def test_traction_force_needs_two_phases():
     with pytest.raises(ConfigError, match="electric_force"):
         Model(parts, Box((0.0, 0.0), (1.0, 1.0)), dx, [Fluid(rho=1.0, mu=1.0, eps=2.0, cond=3.0)],
               [el], numerics=Numerics(electric_force="traction"))
+
+
+def test_default_field_gradient_is_2d_only_with_a_named_error():
+    # the default one-sided normal gradient (session 11) has no 3D path: a 3D model is
+    # refused before any JIT with the parameter's name, and runs with "full"
+    from sphehd.numerics import Numerics
+    dx = 1.0 / 4
+    lo, hi = (0.0, 0.0, 0.0), (1.0, 1.0, 1.0)
+    el = ElectricField({"z-": ScalarBC("dirichlet", 0.0), "z+": ScalarBC("dirichlet", 1.0)})
+    fluid = [Fluid(rho=1.0, mu=1.0, eps=2.0, cond=3.0)]
+    with pytest.raises(ConfigError, match="electric_gradient.*'full'"):
+        Model(lattice_particles(lo, hi, dx), Box(lo, hi), dx, fluid, [el])
+    Model(lattice_particles(lo, hi, dx), Box(lo, hi), dx, fluid, [el],
+          numerics=Numerics(electric_gradient="full"))
