@@ -4,6 +4,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -82,3 +84,21 @@ def test_ehd_dcae_table_and_figure(tmp_path, capsys):
     assert abs(max(ca) / min(ca) - 4.0) < 1e-9
     assert all(abs(float(r.split("|")[10]) - 0.2037) < 5e-4 for r in rows)
     assert png.stat().st_size > 10000
+
+
+def test_imposed_normal_traction_deforms_the_drop_not_the_gap(tmp_path):
+    # examples/imposed_traction.py: A cos 2 theta in the balanced CSF form on a field-free
+    # drop (mu = 10, a = 4 dx). The static balance is D = A a / (3 gamma) = 0.01527; the
+    # overdamped approach reaches its maximum by t = 30 s (0.0148 measured, -3 %), and the
+    # first rings of both phases move together (gap 1.018 / 1.018 dx), unlike under a
+    # steady circulation (session 11)
+    sys.path.insert(0, str(ROOT / "examples"))
+    import imposed_traction
+    met, theory, rings = imposed_traction.main(
+        ["--normal", "0.0916", "--resolution", "32", "--t-end", "30", "--out",
+         str(tmp_path / "imp")])
+    assert theory == pytest.approx(0.0916 * 0.5 / 3.0)
+    Dmax = max(met["metrics"]["D_peak"], 0.0)
+    assert Dmax == pytest.approx(theory, rel=0.10)
+    gap = {k: b - d for k, (d, b) in rings.items()}
+    assert abs(gap["equator"] - gap["pole"]) < 0.05
