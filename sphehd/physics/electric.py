@@ -34,7 +34,7 @@ their sources, and the same :func:`sphehd.linalg.solve` as the PPE (CG + AMG, to
   component, which is continuous across the interface: the same circulation (0.95), and
   at resolution 80 SD5's sideways drift reaches 0.5 a at t = 206 s (235 s with "full",
   148 s with "phase"). ``"phase_normal"`` is the default since session 11 (SD1 at 240:
-  -0.4 % against Basilisk, "full" -1.8 %; SD4 at 240 about -10.6 %, "full" -13.8 %; the
+  -0.4 % against Basilisk, "full" -1.8 %; SD4 at 240 -10.0 %, "full" -13.8 %; the
   mean error of SD1-SD5 at 80 3.7 %, "full" 4.8 %; SPEC V4's surface velocity within
   15 %, "full" 28 % low); 2D only, so a 3D model must set ``"full"``.
 * Free charge: q = div(eps E) (corrected difference divergence); in the perfect mode the
