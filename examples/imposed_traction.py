@@ -30,7 +30,8 @@ import numpy as np
 import sphehd
 from sphehd.cases import ehd_drop
 from sphehd.physics.surface_tension import csf_balanced
-from sphehd.runner import run_case
+from sphehd.cli import _parse_sets
+from sphehd.runner import run_case, split_overrides
 
 
 class ImposedTraction:
@@ -109,15 +110,13 @@ def main(argv=None):
     args = ap.parse_args(argv)
     over = {"preset": "sd1", "E0": 0.0, "resolution": args.resolution, "mu_d": args.mu,
             "mu_b": args.mu, "steady_stop": False, "t_end": args.t_end}
-    for kv in args.set:
-        k, v = kv.split("=", 1)
-        over[k] = v
+    over.update(_parse_sets(args.set))
+    params, _ = split_overrides(ehd_drop, over)
     with _with_traction(args.normal, args.tangential):
         met = run_case("ehd_drop", over, out=args.out, overwrite=True, quiet=True)
     run = sphehd.load(args.out)
-    p = met["params"]
-    gamma = p["gamma"] or ehd_drop.PRESETS[p["preset"]][4]
-    a = p["R_drop"]
+    gamma = ehd_drop.materials(params)[4]
+    a = params.R_drop
     theory = (args.normal * a / 3.0 + args.tangential * a / 6.0) / gamma
     m = met["metrics"]
     rings = first_rings(run["final"], met["dx"])
