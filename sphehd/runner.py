@@ -53,8 +53,28 @@ def prepare_out(case, out, overwrite):
     if out.exists() and any(out.iterdir()) and not overwrite:
         raise ConfigError(f"output folder {str(out)!r} exists and is not empty; "
                           "use --overwrite or another --out")
+    if overwrite and out.is_dir():
+        clear_outputs(out)
     out.mkdir(parents=True, exist_ok=True)
     return out
+
+
+#: what a run writes into its folder; ``overwrite`` removes these (and only these), so a
+#: re-run's snapshots are not mixed with an earlier run's (``load`` reads them all)
+RUN_OUTPUTS = ("metrics.json", "series.csv", "params.json", "run.json", "run.log",
+               "case.toml", "final.npz", "contours.npz", "checkpoint.npz", "run.pvd")
+RUN_OUTPUT_GLOBS = (("snapshots", "snap_*.npz"), ("vtk", "snap_*.vtu"))
+
+
+def clear_outputs(out):
+    """Delete the files an earlier run wrote into ``out`` (:data:`RUN_OUTPUTS`, the
+    snapshots and VTK files); anything else in the folder is left alone."""
+    out = Path(out)
+    for name in RUN_OUTPUTS:
+        (out / name).unlink(missing_ok=True)
+    for sub, pattern in RUN_OUTPUT_GLOBS:
+        for f in (out / sub).glob(pattern):
+            f.unlink()
 
 
 def run_case(case, overrides=None, out=None, overwrite=False, quiet=False, write=True,

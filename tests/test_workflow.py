@@ -85,6 +85,23 @@ def test_snapshots_vtk_and_load(tmp_path):
     np.testing.assert_array_equal(vtu["v"][:, :2], last["v"])
 
 
+def test_overwrite_removes_the_earlier_runs_outputs_only(tmp_path):
+    """A re-run with overwrite must not leave the earlier run's snapshots (``load`` reads
+    every snap_*.npz: session 12 found a shorter re-run mixed with the longer first one),
+    and files the user put in the folder stay."""
+    out = tmp_path / "run"
+    run_case("hydrostatic", {"resolution": 10, "t_end": 0.3}, out=out, quiet=True,
+             snapshot_dt=0.1)
+    (out / "notes.txt").write_text("mine")
+    assert len(sphehd.load(out)["snapshots"]) == 4
+    run_case("hydrostatic", {"resolution": 10, "t_end": 0.1}, out=out, quiet=True,
+             overwrite=True, snapshot_dt=0.1)
+    run = sphehd.load(out)
+    assert [s["time"] for s in run["snapshots"]] == [0.0, pytest.approx(0.1)]
+    assert len(list((out / "vtk").glob("*.vtu"))) == 2
+    assert (out / "notes.txt").read_text() == "mine"
+
+
 @pytest.mark.parametrize("sig", ["SIGINT", "SIGTERM"])
 def test_ctrl_c_writes_checkpoint_and_resume_finishes(tmp_path, sig):
     """Ctrl-C and SIGTERM (kill, a scheduler's time limit) end the run after the step
