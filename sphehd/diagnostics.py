@@ -217,6 +217,49 @@ def deformation_extent(model, axis=1, spacing=None):
     return float((A - B) / (A + B))
 
 
+def interface_points(x, phase, dx, side=1, pair_max=1.2):
+    """Midpoints of the pairs of particles of different phase (``side`` and the rest)
+    closer than ``pair_max`` dx: points on the phase boundary, which lies between the
+    two phases' first rows whatever the arrangement of the rows behind them."""
+    ins = np.asarray(phase) == side
+    if not ins.any() or ins.all():
+        return np.empty((0, x.shape[1]))
+    xi, xo = x[ins], x[~ins]
+    pairs = cKDTree(xo).query_ball_point(xi, pair_max * dx)
+    a = np.repeat(np.arange(len(xi)), [len(q) for q in pairs])
+    b = np.fromiter((j for q in pairs for j in q), dtype=np.int64, count=len(a))
+    return 0.5 * (xi[a] + xo[b])
+
+
+def deformation_interface(model, axis=1, modes=4, pair_max=1.2):
+    """D = (A - B)/(A + B) of the phase boundary: a Fourier series r(theta) = a_0 +
+    sum_{m <= modes} (a_m cos m theta + b_m sin m theta) about the drop's centroid,
+    fitted by least squares to :func:`interface_points`; A and B its diameters along
+    ``axis`` and across it (session 12). The C = 0.5 contour and the second moments
+    read the rows behind the first ones too: a steady circulation packs them against
+    the interface at its inflow stagnation points and thins them at the outflow ones,
+    which moves the contour and the moments while the boundary between the phases'
+    first rows stays put (imposed tangential traction, 48: at t = 450 s the contour
+    read D = -0.0034 and the boundary +0.0036, theory 0.0042). Star-shaped drops only."""
+    m = model.particles
+    pts = interface_points(m.x, m.phase, model.dx, pair_max=pair_max)
+    if len(pts) < 4 * modes + 2:
+        return np.nan
+    rel = pts - centroid(model)
+    th = np.arctan2(rel[:, 1], rel[:, 0])
+    r = np.hypot(rel[:, 0], rel[:, 1])
+    k = np.arange(1, modes + 1)
+    basis = np.hstack([np.ones((len(th), 1)), np.cos(np.outer(th, k)), np.sin(np.outer(th, k))])
+    coef = np.linalg.lstsq(basis, r, rcond=None)[0]
+
+    def radius(t):
+        return coef[0] + coef[1:modes + 1] @ np.cos(k * t) + coef[modes + 1:] @ np.sin(k * t)
+    along = np.pi / 2 if axis == 1 else 0.0
+    A = radius(along) + radius(along + np.pi)
+    B = radius(along + np.pi / 2) + radius(along - np.pi / 2)
+    return float((A - B) / (A + B))
+
+
 def deformation_moments(model, axis=1):
     """Signed D from the second moments of the drop particles (equivalent ellipse):
     positive when the long axis lies along ``axis``; also returns the tilt angle [rad]."""

@@ -82,8 +82,8 @@ class Model:
         self.w0 = kernel_w(self.kind, 0.0, self.h, self.dim)
         self.time = 0.0
         self.step_count = 0
-        for term in self.terms:       # configuration errors before any JIT compilation
-            check = getattr(term, "check", None)
+        for term in self.terms + ([geometry] if geometry is not None else []):
+            check = getattr(term, "check", None)   # configuration errors before any JIT
             if check is not None:
                 check(self)
         self.timings: dict = {}

@@ -48,12 +48,18 @@ class Numerics:
                               doc="weight of the per-particle density-invariant source for "
                                   "errors beyond void_threshold")
     void_threshold: float = param(0.5, low=0.0, high=1.0, doc="dead band of void_relax")
-    interface_shift_band: str = param("contact", choices=("reliable", "contact"),
-                                      doc="where shifting is made tangential (shifting.py)")
+    interface_shift_band: str = param("contact", choices=("reliable", "contact", "none"),
+                                      doc="where shifting is made tangential (shifting.py; "
+                                          "'none': nowhere, a study option)")
     interface_contact: float = param(1.5, low=0.5, high=6.0,
                                      doc="contact distance in dx for interface_shift_band")
-    curvature: str = param("corrected", choices=("adami", "corrected"),
-                           doc="curvature form (physics/interface.py)")
+    # "boundary" (2D, session 12): Laplace at 100 dp error 0.11 -> 0.006 %, spurious Ca
+    # 2.9e-4 -> 1.1e-4; SD1 (mu 10, E0 0.25, 80) D / D_2D 0.84 -> 1.01; but the imposed-
+    # stress circulation at a = 6 dx 0.95 -> 0.86 and bubble_breakup at 36 crossed a wall:
+    # not the default (docs/status.md, session 12)
+    curvature: str = param("corrected", choices=("adami", "corrected", "boundary"),
+                           doc="curvature form: of the colour gradient's normals, or of the "
+                               "phase boundary ('boundary', 2D; physics/interface.py)")
     curvature_smoothing: bool = param(False, doc="delta-weighted Shepard average of kappa "
                                                  "(did not cure the Hysing instability at "
                                                  "resolution 48; off)")

@@ -71,3 +71,58 @@ def test_csf_is_balanced_by_pressure_of_same_operator():
                                ctx.vol_all, 1.0 / ctx.rho_all, nl.n, ctx.Linv, True)
     np.testing.assert_allclose(a_s, gp, rtol=1e-12, atol=1e-12 * np.abs(gp).max())
     assert np.abs(gp).max() > 0
+
+
+def test_deformation_interface_reads_the_phase_boundary():
+    """diagnostics.deformation_interface: D of an ellipse-like boundary r = a (1 - D cos
+    2 phi) cut from a jittered lattice (a = 30 dx) within 0.003, the sign prolate along
+    y; the ring-lattice drop at t = 0 reads 0 to 1e-4."""
+    from types import SimpleNamespace as NS
+    from sphehd import diagnostics as dg
+    rng = np.random.default_rng(1)
+    dx = 1.0 / 30
+    g = np.arange(-2 + dx / 2, 2, dx)
+    X, Y = np.meshgrid(g, g)
+    x = np.column_stack([X.ravel(), Y.ravel()]) + rng.uniform(-0.15, 0.15, (g.size**2, 2)) * dx
+    phi = np.arctan2(x[:, 1], x[:, 0])
+    for D in (0.0, 0.02, -0.06):
+        phase = (np.hypot(x[:, 0], x[:, 1]) < 1.0 - D * np.cos(2 * phi)).astype(np.int8)
+        m = NS(particles=NS(x=x, phase=phase, vol=np.full(len(x), dx * dx)), dx=dx)
+        assert abs(dg.deformation_interface(m, axis=1) - D) < 0.003, D
+        assert abs(dg.deformation_interface(m, axis=0) + D) < 0.003, D
+    sim = lp.build(resolve(lp.Params, {"resolution": 60, "layout": "rings"}))
+    assert abs(dg.deformation_interface(sim.model)) < 1e-4
+
+
+def test_boundary_curvature_of_a_circle():
+    """numerics.curvature = "boundary" (session 12): a parabola through the midpoints of
+    the drop-bulk pairs near each row. On the ring-lattice circle (15 / 30 / 50 particles
+    per radius) its |grad C|-weighted mean is within 0.2 % of 1/R (measured -0.12 /
+    -0.02 / -0.03 %) and its RMS error over the reliable rows at most 1.6 % (0.7 / 1.3 /
+    1.5 %), against 19 / 9.4 / 5.8 % for the colour-gradient form."""
+    for npd in (15, 30, 50):
+        out = {}
+        for form in ("corrected", "boundary"):
+            sim, m, ctx, r = geometry(npd, curvature=form)
+            d = np.sqrt((ctx.gradC**2).sum(1))
+            rel = ctx.reliable
+            k = ctx.kappa[rel] * 0.01
+            out[form] = (np.sum(k * d[rel]) / np.sum(d[rel]), np.sqrt(np.mean((k - 1) ** 2)))
+        wmean, rms = out["boundary"]
+        assert abs(wmean - 1) < 2e-3 and rms < 0.016, (npd, out)
+        assert rms < 0.5 * out["corrected"][1], (npd, out)
+
+
+def test_boundary_curvature_is_2d_only_with_a_named_error():
+    import pytest
+    from sphehd.boundaries import Box
+    from sphehd.materials import Fluid
+    from sphehd.model import Model
+    from sphehd.numerics import Numerics
+    from sphehd.params import ConfigError
+    from sphehd.physics.interface import InterfaceGeometry
+    from sphehd.cases._common import lattice_particles
+    lo, hi = (0.0, 0.0, 0.0), (1.0, 1.0, 1.0)
+    with pytest.raises(ConfigError, match="curvature = 'boundary' is 2D only"):
+        Model(lattice_particles(lo, hi, 0.25), Box(lo, hi), 0.25, [Fluid(rho=1.0, mu=1.0)],
+              [], numerics=Numerics(curvature="boundary"), geometry=InterfaceGeometry())

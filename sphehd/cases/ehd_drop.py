@@ -29,7 +29,10 @@ before; peak-to-peak over the last period <= 2 % of |D|; centroid within 0.02 a 
 centre) or until ``t_end`` (300 s), in which case ``steady`` is false.
 
 Metrics: ``D`` (mean over the last T2 of the C = 0.5 contour extents, SPEC 7; signed,
-> 0 prolate along the field), ``D_moments`` (second moments), ``D_2D`` (theory),
+> 0 prolate along the field), ``D_moments`` (second moments), ``D_interface`` (the
+same extents of a Fourier curve fitted to the midpoints of the pairs of drop and bulk
+particles closer than 1.2 dx: the phase boundary itself; session 12,
+:func:`sphehd.diagnostics.deformation_interface`), ``D_2D`` (theory),
 ``D_over_D2D``, ``Ca_E``, ``D_rel_error`` against the Basilisk reference of the preset,
 ``t_steady``, ``centroid_drift`` (/a), ``area_drift``, ``u_theta_45`` (surface tangential
 velocity at 45 degrees from the field: the coefficient c of a least-squares fit
@@ -44,7 +47,7 @@ tangential moment against the sharp-interface stress: :func:`tangential_stress_r
 SPEC V4's profiles of the final state (v_r along theta = 0, v_theta along 45 degrees,
 with the Stokes values) go to profiles.csv. ``E0 = 0`` with an
 initial deformation ``D0`` (area-preserving ellipse) is the free capillary oscillation. The series D(t),
-D_moments(t), centroid and u_theta_45(t) go to series.csv.
+D_moments(t), D_interface(t), centroid and u_theta_45(t) go to series.csv.
 
 Numerical override (declared, SPEC 12): ``shift_alpha = 0.2``, ``void_relax = 0.05``
 (``numerics_overrides`` says
@@ -388,6 +391,7 @@ def build(p: Params, numerics=None) -> Simulation:
         cen = dg.centroid(m)
         Dm, _ = dg.deformation_moments(m, axis=1)
         s.record(t=m.time, D=dg.deformation_extent(m, axis=1), D_moments=Dm,
+                 D_interface=dg.deformation_interface(m, axis=1),
                  centroid_x=cen[0], centroid_y=cen[1],
                  u_theta_45=surface_u_theta(m, c, p.R_drop),
                  max_speed=dg.max_speed(m), area_drift=dg.area(m) / s.area0 - 1.0)
@@ -494,6 +498,8 @@ def measure(sim) -> dict:
         last = np.ones(len(s["t"]), dtype=bool)
     D = float(np.mean(s["D"][last]))
     out = {"D": D, "D_moments": float(np.mean(s["D_moments"][last])),
+           "D_interface": float(np.mean(s["D_interface"][last]))
+           if "D_interface" in s else np.nan,
            "D_2D": ref["D_2D"], "D_over_D2D": D / ref["D_2D"] if ref["D_2D"] else np.nan,
            "Ca_E": ref["Ca_E"], "D_over_Ca_E": D / ref["Ca_E"] if ref["Ca_E"] else np.nan,
            "D_peak": float(s["D"][np.argmax(np.abs(s["D"]))]),

@@ -9,7 +9,8 @@
   neighbours with reliable normals; kappa = -div n^ = +1/R for a drop of radius R;
   or (``numerics.curvature = "corrected"``) -tr(B^-1 grad n^) with the Bonet-Lok matrix of
   the reliable neighbours, which stays exact where the band of reliable normals cuts the
-  kernel support;
+  kernel support; or (``"boundary"``, 2D) the curvature of a parabola fitted to the
+  midpoints of the drop-bulk pairs near each row (:func:`boundary_curvature`);
 * delta_s = |grad C|.
 
 Ghosts: colour is Neumann (copied), the normal is reflected (SPEC 3).
@@ -21,6 +22,7 @@ from numba import njit, prange
 
 from .. import operators as ops
 from ..kernels import kernel_consts, w_of_q
+from ..params import ConfigError
 
 
 @njit(parallel=True, cache=True)
@@ -130,9 +132,178 @@ def smooth_curvature(ptr, col, w, kappa_all, weight_all, rel_all, n, w0):
     return out
 
 
+@njit(parallel=True, cache=True)
+def _boundary_points(ptr, col, x_all, c_all, n, dmax):
+    """Midpoints of the pairs of particles of different colour closer than ``dmax``,
+    listed under each real member: offsets (n + 1,), points (m, 2) and the partner of
+    each entry (so every pair appears twice when both members are real)."""
+    cnt = np.zeros(n + 1, dtype=np.int64)
+    d2 = dmax * dmax
+    for i in prange(n):
+        c = 0
+        for k in range(ptr[i], ptr[i + 1]):
+            if c_all[col[k]] != c_all[i] and ops.pair_r2(x_all, i, col[k]) < d2:
+                c += 1
+        cnt[i + 1] = c
+    off = np.cumsum(cnt)
+    pts = np.empty((off[n], 2))
+    partner = np.empty(off[n], dtype=np.int64)
+    for i in prange(n):
+        q = off[i]
+        for k in range(ptr[i], ptr[i + 1]):
+            j = col[k]
+            if c_all[j] != c_all[i] and ops.pair_r2(x_all, i, j) < d2:
+                pts[q, 0] = 0.5 * (x_all[i, 0] + x_all[j, 0])
+                pts[q, 1] = 0.5 * (x_all[i, 1] + x_all[j, 1])
+                partner[q] = j
+                q += 1
+    return off, pts, partner
+
+
+@njit(cache=True)
+def _parabola(buf, m, corr):
+    """Weighted least squares eta - corr xi^4 = c0 + c1 xi + c2 xi^2 over buf[:m] = (xi,
+    eta, w); returns (c1, c2, ok)."""
+    A = np.zeros((3, 3))
+    b = np.zeros(3)
+    for q in range(m):
+        xi, w = buf[q, 0], buf[q, 2]
+        eta = buf[q, 1] - corr * xi ** 4
+        p1 = xi
+        p2 = xi * xi
+        A[0, 0] += w
+        A[0, 1] += w * p1
+        A[0, 2] += w * p2
+        A[1, 1] += w * p1 * p1
+        A[1, 2] += w * p1 * p2
+        A[2, 2] += w * p2 * p2
+        b[0] += w * eta
+        b[1] += w * p1 * eta
+        b[2] += w * p2 * eta
+    A[1, 0] = A[0, 1]
+    A[2, 0] = A[0, 2]
+    A[2, 1] = A[1, 2]
+    det = np.linalg.det(A)
+    if not abs(det) > 1e-12 * (A[0, 0] * A[1, 1] * A[2, 2]):
+        return 0.0, 0.0, False
+    c = np.linalg.solve(A, b)
+    return c[1], c[2], True
+
+
+@njit(parallel=True, cache=True)
+def _boundary_fit(ptr, col, x_all, c_all, nhat, rel, kappa_c, n, off, pts, partner, rfit, rc):
+    """Per reliable row: weighted least-squares parabola eta = c0 + c1 xi + c2 xi^2 of the
+    boundary points within ``rfit`` in the frame of the row (xi along the tangent, eta
+    along the normal n^, which points into the drop), weights (1 - d^2/rfit^2)^2;
+    kappa = 2 c2 / (1 + c1^2)^(3/2) (+1/R for a drop of radius R), refitted once with
+    the circle's quartic term kappa^3 xi^4 / 8 taken out (at a = 7.5 dx the parabola
+    alone reads the circle 3 % high). The points are those of the row and of its
+    neighbours. Rows with fewer than six points or a degenerate fit are marked
+    unfitted (``kappa_c`` kept; see :func:`_fill_unfitted`)."""
+    out = kappa_c.copy()
+    fitted = np.zeros(n, dtype=np.bool_)
+    r2max = rfit * rfit
+    for i in prange(n):
+        if not rel[i]:
+            continue
+        nx = nhat[i, 0]
+        ny = nhat[i, 1]
+        cap = 0
+        for kk in range(ptr[i], ptr[i + 1] + 1):
+            k = i if kk == ptr[i + 1] else col[kk]
+            if k < n:
+                cap += off[k + 1] - off[k]
+        buf = np.empty((max(cap, 1), 3))
+        m = 0
+        for kk in range(ptr[i], ptr[i + 1] + 1):
+            k = i if kk == ptr[i + 1] else col[kk]     # the neighbours, then the row itself
+            if k >= n:
+                continue
+            for q in range(off[k], off[k + 1]):
+                j = partner[q]
+                # each pair once: under its drop member, or under its bulk member when
+                # the drop member is a ghost or outside the row's neighbour list
+                if c_all[k] != 1.0 and j < n and (j == i or ops.pair_r2(x_all, i, j) < rc * rc):
+                    continue
+                ex = pts[q, 0] - x_all[i, 0]
+                ey = pts[q, 1] - x_all[i, 1]
+                d2 = ex * ex + ey * ey
+                if d2 >= r2max:
+                    continue
+                buf[m, 0] = -ny * ex + nx * ey
+                buf[m, 1] = nx * ex + ny * ey
+                buf[m, 2] = (1.0 - d2 / r2max) ** 2
+                m += 1
+        if m < 6:
+            continue
+        c1, c2, ok = _parabola(buf, m, 0.0)
+        if not ok:
+            continue
+        kap = 2.0 * c2
+        c1, c2, ok = _parabola(buf, m, kap ** 3 / 8.0)
+        if not ok:
+            continue
+        out[i] = 2.0 * c2 / (1.0 + c1 * c1) ** 1.5
+        fitted[i] = True
+    return out, fitted
+
+
+@njit(parallel=True, cache=True)
+def _fill_unfitted(ptr, col, rel, kappa, fitted, n):
+    """Reliable rows without a fit of their own (far from the boundary: their neighbour
+    list reaches too few points) take the mean of their fitted real neighbours."""
+    out = kappa.copy()
+    for i in prange(n):
+        if not rel[i] or fitted[i]:
+            continue
+        s = 0.0
+        c = 0
+        for k in range(ptr[i], ptr[i + 1]):
+            j = col[k]
+            if j < n and fitted[j]:
+                s += kappa[j]
+                c += 1
+        if c > 0:
+            out[i] = s / c
+    return out
+
+
+#: pairs of drop and bulk particles closer than this (in dx) give the boundary points of
+#: "boundary" curvature: beyond the 1.41 dx of a lattice's diagonal pairs (whose
+#: midpoints lie on the boundary too), short of the first row of one phase and the second
+#: of the other (2 dx); with 1.2 dx a gap opened to 1.2 dx at the outflow poles of a
+#: circulating drop left too few points there (imposed traction, a = 6 dx, t = 270 s)
+BOUNDARY_PAIR = 1.5
+
+
+def boundary_curvature(ptr, col, x_all, c_all, nhat, reliable, kappa_c, n, dx, support):
+    """Curvature of the phase boundary itself (``numerics.curvature = "boundary"``,
+    session 12; 2D): the boundary points are the midpoints of the pairs of drop and bulk
+    particles closer than :data:`BOUNDARY_PAIR` dx (on the drops' ring lattice they lie on the circle to
+    O(dx^2 / a)), and each reliable row fits a parabola to those within ``support`` +
+    0.6 dx of it (:func:`_boundary_fit`; the points the neighbour list reaches), a height-function-like estimate in the row's
+    frame (cf. Cummins, Francois & Kothe 2005 for VOF). The colour-function forms
+    differentiate n^ = grad C / |grad C| over the band of 2h each side, so they read the
+    rows behind the first ones as well: a steady circulation packs those against the
+    interface at its inflow stagnation points and thins them at the outflow ones, and
+    the colour curvature then sees a deformation the boundary does not have (imposed
+    tangential traction at a = 6 dx: at t = 420 s a cos 2 theta curvature moment of
+    -0.0014 where the drop's shape gives +0.009)."""
+    off, pts, partner = _boundary_points(ptr, col, x_all, c_all, n, BOUNDARY_PAIR * dx)
+    kappa, fitted = _boundary_fit(ptr, col, x_all, c_all, nhat, reliable, kappa_c, n, off,
+                                  pts, partner, support + 0.6 * dx, support)
+    return _fill_unfitted(ptr, col, reliable, kappa, fitted, n)
+
+
 class InterfaceGeometry:
     """Computes ``C``, ``gradC``, ``nhat``, ``reliable`` and ``kappa`` into the step context."""
     name = "interface"
+
+    def check(self, model):
+        if model.numerics.curvature == "boundary" and model.dim != 2:
+            raise ConfigError(f"numerics.curvature = 'boundary' is 2D only (this model is "
+                              f"{model.dim}D); allowed here: 'corrected' (the default) "
+                              f"or 'adami'")
 
     def __call__(self, model, ctx):
         nl = ctx.nl
@@ -153,6 +324,9 @@ class InterfaceGeometry:
         rel_all = reliable[ctx.src_all]
         form = adami_curvature if model.numerics.curvature == "adami" else corrected_curvature
         kappa = form(nl.ptr, nl.col, nl.x_all, nl.Fij, nhat_all, rel_all, ctx.vol_all, n)
+        if model.numerics.curvature == "boundary":
+            kappa = boundary_curvature(nl.ptr, nl.col, nl.x_all, c[ctx.src_all], nhat,
+                                       reliable, kappa, n, model.dx, 2.0 * model.h)
         if model.numerics.curvature_smoothing:
             kappa = smooth_curvature(nl.ptr, nl.col, nl.w, kappa[ctx.src_all],
                                      mag[ctx.src_all], rel_all, n, model.w0)
