@@ -133,16 +133,33 @@ def smooth_curvature(ptr, col, w, kappa_all, weight_all, rel_all, n, w0):
 
 
 @njit(parallel=True, cache=True)
-def _boundary_points(ptr, col, x_all, c_all, n, dmax):
-    """Midpoints of the pairs of particles of different colour closer than ``dmax``,
-    listed under each real member: offsets (n + 1,), points (m, 2) and the partner of
-    each entry (so every pair appears twice when both members are real)."""
+def _nearest_other(ptr, col, x_all, c_all, n):
+    """Distance of each real row to its nearest neighbour of the other colour (inf if
+    none)."""
+    out = np.full(n, np.inf)
+    for i in prange(n):
+        best = np.inf
+        for k in range(ptr[i], ptr[i + 1]):
+            if c_all[col[k]] != c_all[i]:
+                best = min(best, ops.pair_r2(x_all, i, col[k]))
+        out[i] = np.sqrt(best)
+    return out
+
+
+@njit(parallel=True, cache=True)
+def _boundary_points(ptr, col, x_all, c_all, n, dmax, tol):
+    """Midpoints of the pairs of particles of different colour closer than ``dmax`` and
+    within ``tol`` of each member's nearest distance to the other colour (the first rows
+    only: where a circulation packs the rows, a second row comes within dmax of the
+    other phase's first, and its midpoints would sit inside the boundary); listed under
+    each real member: offsets (n + 1,), points (m, 2) and the partner of each entry (so
+    every pair appears twice when both members are real)."""
+    dmin = _nearest_other(ptr, col, x_all, c_all, n)
     cnt = np.zeros(n + 1, dtype=np.int64)
-    d2 = dmax * dmax
     for i in prange(n):
         c = 0
         for k in range(ptr[i], ptr[i + 1]):
-            if c_all[col[k]] != c_all[i] and ops.pair_r2(x_all, i, col[k]) < d2:
+            if _first_row_pair(x_all, c_all, dmin, i, col[k], n, dmax, tol):
                 c += 1
         cnt[i + 1] = c
     off = np.cumsum(cnt)
@@ -152,12 +169,22 @@ def _boundary_points(ptr, col, x_all, c_all, n, dmax):
         q = off[i]
         for k in range(ptr[i], ptr[i + 1]):
             j = col[k]
-            if c_all[j] != c_all[i] and ops.pair_r2(x_all, i, j) < d2:
+            if _first_row_pair(x_all, c_all, dmin, i, j, n, dmax, tol):
                 pts[q, 0] = 0.5 * (x_all[i, 0] + x_all[j, 0])
                 pts[q, 1] = 0.5 * (x_all[i, 1] + x_all[j, 1])
                 partner[q] = j
                 q += 1
     return off, pts, partner
+
+
+@njit(cache=True, inline="always")
+def _first_row_pair(x_all, c_all, dmin, i, j, n, dmax, tol):
+    if c_all[j] == c_all[i]:
+        return False
+    r = np.sqrt(ops.pair_r2(x_all, i, j))
+    if r >= dmax or r > dmin[i] + tol:
+        return False
+    return j >= n or r <= dmin[j] + tol
 
 
 @njit(cache=True)
@@ -279,8 +306,9 @@ BOUNDARY_PAIR = 1.5
 def boundary_curvature(ptr, col, x_all, c_all, nhat, reliable, kappa_c, n, dx, support):
     """Curvature of the phase boundary itself (``numerics.curvature = "boundary"``,
     session 12; 2D): the boundary points are the midpoints of the pairs of drop and bulk
-    particles closer than :data:`BOUNDARY_PAIR` dx (on the drops' ring lattice they lie on the circle to
-    O(dx^2 / a)), and each reliable row fits a parabola to those within ``support`` +
+    particles closer than :data:`BOUNDARY_PAIR` dx and within dx / 2 of each member's
+    nearest distance to the other phase (on the drops' ring lattice they lie on the
+    circle to O(dx^2 / a)), and each reliable row fits a parabola to those within ``support`` +
     0.6 dx of it (:func:`_boundary_fit`; the points the neighbour list reaches), a height-function-like estimate in the row's
     frame (cf. Cummins, Francois & Kothe 2005 for VOF). The colour-function forms
     differentiate n^ = grad C / |grad C| over the band of 2h each side, so they read the
@@ -289,7 +317,8 @@ def boundary_curvature(ptr, col, x_all, c_all, nhat, reliable, kappa_c, n, dx, s
     the colour curvature then sees a deformation the boundary does not have (imposed
     tangential traction at a = 6 dx: at t = 420 s a cos 2 theta curvature moment of
     -0.0014 where the drop's shape gives +0.009)."""
-    off, pts, partner = _boundary_points(ptr, col, x_all, c_all, n, BOUNDARY_PAIR * dx)
+    off, pts, partner = _boundary_points(ptr, col, x_all, c_all, n, BOUNDARY_PAIR * dx,
+                                         0.5 * dx)
     kappa, fitted = _boundary_fit(ptr, col, x_all, c_all, nhat, reliable, kappa_c, n, off,
                                   pts, partner, support + 0.6 * dx, support)
     return _fill_unfitted(ptr, col, reliable, kappa, fitted, n)
