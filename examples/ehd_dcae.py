@@ -38,8 +38,8 @@ def main(argv=None):
     fig, (a0, a1) = plt.subplots(1, 2, figsize=(9.0, 3.6))
     groups = defaultdict(list)
     print("| run | preset | mu | resolution | gradient | E0 | Ca_E | D | D/Ca_E | D_2D/Ca_E "
-          "| D/D_2D | last-period p2p / D | t |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+          "| D/D_2D | D_interface/D_2D | last-period p2p / D | t |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for k, rd in enumerate(sorted(args.runs)):
         run = sphehd.load(rd)
         met, s = run["metrics"], run["series"]
@@ -54,6 +54,7 @@ def main(argv=None):
         print(f"| {rd} | {key[0]} | {key[1]:g} | {key[2]} | {key[3]} | {P['E0']:g} "
               f"| {m['Ca_E']:.4g} | {m['D']:.5f} | {m['D_over_Ca_E']:.4f} "
               f"| {m['D_2D'] / m['Ca_E']:.4f} | {m['D_over_D2D']:.3f} "
+              f"| {m.get('D_interface', np.nan) / m['D_2D']:.3f} "
               f"| {m['D_last_p2p'] / abs(m['D']):.2f} | {met['sim_time']:.0f} |")
     for k, (key, pts) in enumerate(sorted(groups.items())):
         pts.sort()
