@@ -235,12 +235,15 @@ def deformation_interface(model, axis=1, modes=4, pair_max=1.2):
     """D = (A - B)/(A + B) of the phase boundary: a Fourier series r(theta) = a_0 +
     sum_{m <= modes} (a_m cos m theta + b_m sin m theta) about the drop's centroid,
     fitted by least squares to :func:`interface_points`; A and B its diameters along
-    ``axis`` and across it (session 12). The C = 0.5 contour and the second moments
-    read the rows behind the first ones too: a steady circulation packs them against
-    the interface at its inflow stagnation points and thins them at the outflow ones,
-    which moves the contour and the moments while the boundary between the phases'
-    first rows stays put (imposed tangential traction, 48: at t = 450 s the contour
-    read D = -0.0034 and the boundary +0.0036, theory 0.0042). Star-shaped drops only."""
+    ``axis`` and across it (session 12). A diagnostic of the interface gap, not a better
+    D: the C = 0.5 contour and the second moments read the rows behind the first ones
+    too, and a steady circulation packs those against the interface at its inflow
+    stagnation points and thins them at the outflow ones, so where the gap between the
+    first rows is uneven the two measures part (imposed tangential traction, a = 6 dx: at
+    t = 450 s the contour read D = -0.0034 and the boundary +0.0036, theory 0.0042; but
+    SD4 at E0 = 0.5, a = 10 dx, mu = 10: contour 0.99 of D_2D, boundary 1.61). Both sit
+    within the gap's unevenness (a few tenths of dx), which at a = 10 dx is the size of
+    a low-field D. Star-shaped drops only."""
     m = model.particles
     pts = interface_points(m.x, m.phase, model.dx, pair_max=pair_max)
     if len(pts) < 4 * modes + 2:

@@ -54,9 +54,10 @@ class Numerics:
     interface_contact: float = param(1.5, low=0.5, high=6.0,
                                      doc="contact distance in dx for interface_shift_band")
     # "boundary" (2D, session 12): Laplace at 100 dp error 0.11 -> 0.006 %, spurious Ca
-    # 2.9e-4 -> 1.1e-4; SD1 (mu 10, E0 0.25, 80) D / D_2D 0.84 -> 1.01; but the imposed-
-    # stress circulation at a = 6 dx 0.95 -> 0.86 and bubble_breakup at 36 crossed a wall:
-    # not the default (docs/status.md, session 12)
+    # 2.9e-4 -> 1.1e-4, and it holds a low-field drop's deformation (SD1, mu 10, E0 0.25,
+    # 80: D / D_2D 0.84 -> 1.01); but the EHD drops at E0 = 1 / 0.5 deform half as much
+    # (0.48 / 0.63), the imposed-stress circulation at a = 6 dx falls 0.95 -> 0.85 and
+    # bubble_breakup at 36 crossed a wall: not the default (docs/status.md, session 12)
     curvature: str = param("corrected", choices=("adami", "corrected", "boundary"),
                            doc="curvature form: of the colour gradient's normals, or of the "
                                "phase boundary ('boundary', 2D; physics/interface.py)")

@@ -53,9 +53,16 @@ class Simulation:
                                        self.model.time))
 
     def record(self, **values):
-        """Append values to named time series (collected in ``series.csv``)."""
+        """Append values to named time series (collected in ``series.csv``). A series
+        that appears later than the others (a run resumed from a checkpoint written
+        before the case recorded it) is padded with NaN at its start, so every series
+        stays aligned with ``t``."""
+        n = max((len(v) for v in self.series.values()), default=0)
         for k, v in values.items():
-            self.series.setdefault(k, []).append(float(v))
+            col = self.series.get(k)
+            if col is None:
+                col = self.series[k] = [np.nan] * n
+            col.append(float(v))
 
     def _run_callbacks(self, force=False):
         m = self.model

@@ -97,9 +97,9 @@ def test_deformation_interface_reads_the_phase_boundary():
 def test_boundary_curvature_of_a_circle():
     """numerics.curvature = "boundary" (session 12): a parabola through the midpoints of
     the drop-bulk pairs near each row. On the ring-lattice circle (15 / 30 / 50 particles
-    per radius) its |grad C|-weighted mean is within 0.2 % of 1/R (measured -0.12 /
-    -0.02 / -0.03 %) and its RMS error over the reliable rows at most 1.6 % (0.7 / 1.3 /
-    1.5 %), against 19 / 9.4 / 5.8 % for the colour-gradient form."""
+    per radius) its |grad C|-weighted mean is within 0.2 % of 1/R (measured -0.04 /
+    +0.03 / +0.04 %) and its RMS error over the reliable rows at most 1.6 % (1.4 / 0.8 /
+    0.6 %), against 19 / 9.4 / 5.8 % for the colour-gradient form."""
     for npd in (15, 30, 50):
         out = {}
         for form in ("corrected", "boundary"):

@@ -102,6 +102,21 @@ def test_overwrite_removes_the_earlier_runs_outputs_only(tmp_path):
     assert (out / "notes.txt").read_text() == "mine"
 
 
+def test_a_series_that_appears_after_a_resume_is_padded():
+    """A run resumed from a checkpoint written before its case recorded a series (session
+    12: ehd_drop's D_interface) keeps every series aligned with t: the new one starts
+    with NaN, and ehd_drop's measure averages its finite part."""
+    from sphehd.cases import hydrostatic
+    from sphehd.params import resolve
+    sim = hydrostatic.build(resolve(hydrostatic.Params, {"resolution": 10}))
+    sim.series = {"t": [0.0, 1.0], "a": [5.0, 6.0]}
+    sim.record(t=2.0, a=7.0, new=3.0)
+    assert sim.series["t"] == [0.0, 1.0, 2.0]
+    assert np.isnan(sim.series["new"][:2]).all() and sim.series["new"][2] == 3.0
+    from sphehd.cases.ehd_drop import _finite_mean
+    assert _finite_mean(np.array(sim.series["new"])) == 3.0
+
+
 @pytest.mark.parametrize("sig", ["SIGINT", "SIGTERM"])
 def test_ctrl_c_writes_checkpoint_and_resume_finishes(tmp_path, sig):
     """Ctrl-C and SIGTERM (kill, a scheduler's time limit) end the run after the step

@@ -487,6 +487,13 @@ def reference(p: Params) -> dict:
     return out
 
 
+def _finite_mean(v):
+    """Mean of the finite entries (a series that began after a resume is NaN before)."""
+    v = np.asarray(v, float)
+    v = v[np.isfinite(v)]
+    return float(np.mean(v)) if v.size else np.nan
+
+
 def measure(sim) -> dict:
     p = sim.params
     ref = reference(p)
@@ -498,8 +505,8 @@ def measure(sim) -> dict:
         last = np.ones(len(s["t"]), dtype=bool)
     D = float(np.mean(s["D"][last]))
     out = {"D": D, "D_moments": float(np.mean(s["D_moments"][last])),
-           "D_interface": float(np.mean(s["D_interface"][last]))
-           if "D_interface" in s else np.nan,
+           "D_interface": _finite_mean(s["D_interface"][last]) if "D_interface" in s
+           else np.nan,
            "D_2D": ref["D_2D"], "D_over_D2D": D / ref["D_2D"] if ref["D_2D"] else np.nan,
            "Ca_E": ref["Ca_E"], "D_over_Ca_E": D / ref["Ca_E"] if ref["Ca_E"] else np.nan,
            "D_peak": float(s["D"][np.argmax(np.abs(s["D"]))]),
