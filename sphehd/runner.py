@@ -62,16 +62,19 @@ def prepare_out(case, out, overwrite):
 #: what a run writes into its folder; ``overwrite`` removes these (and only these), so a
 #: re-run's snapshots are not mixed with an earlier run's (``load`` reads them all)
 RUN_OUTPUTS = ("metrics.json", "series.csv", "params.json", "run.json", "run.log",
-               "case.toml", "final.npz", "contours.npz", "checkpoint.npz", "run.pvd")
+               "case.toml", "final.npz", "contours.npz", "run.pvd")
 RUN_OUTPUT_GLOBS = (("snapshots", "snap_*.npz"), ("vtk", "snap_*.vtu"))
 
 
 def clear_outputs(out):
     """Delete the files an earlier run wrote into ``out`` (:data:`RUN_OUTPUTS`, the
-    snapshots and VTK files); anything else in the folder is left alone."""
+    checkpoint, the snapshots and VTK files); anything else in the folder is left alone,
+    including a case's extra tables (``sim.tables``, e.g. ehd_drop's profiles.csv), which
+    the new run rewrites when it is the same case."""
     out = Path(out)
     for name in RUN_OUTPUTS:
         (out / name).unlink(missing_ok=True)
+    checkpoint_path(out).unlink(missing_ok=True)
     for sub, pattern in RUN_OUTPUT_GLOBS:
         for f in (out / sub).glob(pattern):
             f.unlink()

@@ -118,8 +118,7 @@ def projection_step(model, dt: float, limiter: str) -> StepInfo:
         x_new = p.x + 0.5 * dt * (p.v + v_new)
         vmax = ops.max_norm(v_new)
         dr = shifting.xu_shift(model, ctx, vmax, dt)
-        if dr is not None and model.geometry is not None \
-                and model.numerics.interface_shift_band != "none":
+        if dr is not None and model.geometry is not None:
             dr = shifting.tangential_near_interface(ctx, dr, model)
         if dr is not None:
             v_all = ctx.ghosts.extend(v_new, ctx.vsign, ctx.voff)

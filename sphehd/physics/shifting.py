@@ -118,9 +118,14 @@ def next_to_other_phase(ptr, col, x_all, phase_all, n, dist, rows):
 def tangential_near_interface(ctx, dr, model=None):
     """(I - n n) dr for the particles that could cross the interface: those with a reliable
     normal (``interface_shift_band = "reliable"``, the band of 2h each side) or only those
-    with a particle of the other phase within ``interface_contact`` dx (``"contact"``)."""
+    with a particle of the other phase within ``interface_contact`` dx (``"contact"``);
+    ``"none"`` leaves dr as it is (a study option: session 12 found the low-field drift
+    the same without the restriction)."""
+    band = model.numerics.interface_shift_band if model is not None else "reliable"
+    if band == "none":
+        return dr
     rel = ctx.reliable
-    if model is not None and model.numerics.interface_shift_band == "contact":
+    if band == "contact":
         nl = ctx.nl
         rel = next_to_other_phase(nl.ptr, nl.col, nl.x_all, model.particles.phase[ctx.src_all],
                                   nl.n, model.numerics.interface_contact * model.dx, rel)
