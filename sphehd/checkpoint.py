@@ -49,9 +49,6 @@ def restore(sim, path):
         parts = Particles.from_arrays({k[2:]: z[k] for k in z.files if k.startswith("p_")})
         mstate = {k[2:]: z[k] for k in z.files if k.startswith("m_")}
         series = {k: z["s_" + k].tolist() for k in meta["series_keys"]}
-        # a series shorter than the others began late (see Simulation.record): NaN in front
-        n = max((len(v) for v in series.values()), default=0)
-        series = {k: [float("nan")] * (n - len(v)) + v for k, v in series.items()}
         contours = contours_from_arrays(z, "c_") if "c_times" in z.files else None
     m = sim.model
     m.particles = parts

@@ -232,9 +232,9 @@ def interface_points(x, phase, dx, side=1, pair_max=1.2):
 
 
 def deformation_interface(model, axis=1, modes=4, pair_max=1.2):
-    """D = (A - B)/(A + B) of the phase boundary: a Fourier series r(theta) = a_0 +
-    sum_{m <= modes} (a_m cos m theta + b_m sin m theta) about the drop's centroid,
-    fitted by least squares to :func:`interface_points`; A and B its diameters along
+    """D = (A - B)/(A + B) of the phase boundary: a Fourier series r(theta) about the
+    drop's centroid (:func:`sphehd.physics.ghost_fluid.star_curve`, ``modes`` terms)
+    fitted to :func:`interface_points`; A and B its diameters along
     ``axis`` and across it (session 12). A diagnostic of the interface gap, not a better
     D: the C = 0.5 contour and the second moments read the rows behind the first ones
     too, and a steady circulation packs those against the interface at its inflow
@@ -248,18 +248,10 @@ def deformation_interface(model, axis=1, modes=4, pair_max=1.2):
     pts = interface_points(m.x, m.phase, model.dx, pair_max=pair_max)
     if len(pts) < 4 * modes + 2:
         return np.nan
-    rel = pts - centroid(model)
-    th = np.arctan2(rel[:, 1], rel[:, 0])
-    r = np.hypot(rel[:, 0], rel[:, 1])
-    k = np.arange(1, modes + 1)
-    basis = np.hstack([np.ones((len(th), 1)), np.cos(np.outer(th, k)), np.sin(np.outer(th, k))])
-    coef = np.linalg.lstsq(basis, r, rcond=None)[0]
-
-    def radius(t):
-        return coef[0] + coef[1:modes + 1] @ np.cos(k * t) + coef[modes + 1:] @ np.sin(k * t)
+    from .physics.ghost_fluid import star_curve
     along = np.pi / 2 if axis == 1 else 0.0
-    A = radius(along) + radius(along + np.pi)
-    B = radius(along + np.pi / 2) + radius(along - np.pi / 2)
+    r = star_curve(pts - centroid(model), modes)(along + np.arange(4) * np.pi / 2)[0]
+    A, B = r[0] + r[2], r[1] + r[3]
     return float((A - B) / (A + B))
 
 

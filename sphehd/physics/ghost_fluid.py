@@ -174,6 +174,27 @@ def correction_matrix(nl, x, vol_all, phase, kcoef, psi, nrm, kappa, side, h):
     return sp.csr_matrix((vals[:e], (rows[:e], cols[:e])), shape=(n, n))
 
 
+def star_curve(pts, modes):
+    """Least-squares Fourier series r(theta) = a_0 + sum_{m <= modes} (a_m cos m theta +
+    b_m sin m theta) through the points ``pts`` (relative to the centre); returns
+    ``curve(t) -> (r, dr/dtheta, d2r/dtheta2)`` for an array of angles ``t``."""
+    th = np.arctan2(pts[:, 1], pts[:, 0])
+    rho = np.linalg.norm(pts, axis=1)
+    m = np.arange(1, int(modes) + 1)
+    basis = np.hstack([np.ones((len(th), 1)), np.cos(np.outer(th, m)), np.sin(np.outer(th, m))])
+    coef, *_ = np.linalg.lstsq(basis, rho, rcond=None)
+    a0, ac, bs = coef[0], coef[1:len(m) + 1], coef[len(m) + 1:]
+
+    def curve(t):
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        c, s = np.cos(np.outer(t, m)), np.sin(np.outer(t, m))
+        r = a0 + c @ ac + s @ bs
+        r1 = -s @ (m * ac) + c @ (m * bs)
+        r2 = -c @ (m * m * ac) - s @ (m * m * bs)
+        return r, r1, r2
+    return curve
+
+
 def star_levelset(x, phase, nl, dx, side=1, modes=None, pair_max=1.2):
     """(psi, grad psi, kappa) of a star-shaped interface around the phase ``side`` (a drop),
     reconstructed from the particles.
@@ -207,21 +228,7 @@ def star_levelset(x, phase, nl, dx, side=1, modes=None, pair_max=1.2):
     pts = 0.5 * (x[rows[keep]] + x[cols[keep]]) - cen
     if len(pts) < 16:
         raise ValueError(f"star_levelset: {len(pts)} interface points, too few to fit")
-    th = np.arctan2(pts[:, 1], pts[:, 0])
-    rho = np.linalg.norm(pts, axis=1)
-    M = int(modes) if modes is not None else int(min(16, len(pts) // 8))
-    m = np.arange(1, M + 1)
-    basis = np.hstack([np.ones((len(th), 1)), np.cos(np.outer(th, m)), np.sin(np.outer(th, m))])
-    coef, *_ = np.linalg.lstsq(basis, rho, rcond=None)
-    a0, ac, bs = coef[0], coef[1:M + 1], coef[M + 1:]
-
-    def curve(t):
-        c, s = np.cos(np.outer(t, m)), np.sin(np.outer(t, m))
-        r = a0 + c @ ac + s @ bs
-        r1 = -s @ (m * ac) + c @ (m * bs)
-        r2 = -c @ (m * m * ac) - s @ (m * m * bs)
-        return r, r1, r2
-
+    curve = star_curve(pts, modes if modes is not None else min(16, len(pts) // 8))
     rel = x[band] - cen
     t = np.arctan2(rel[:, 1], rel[:, 0])
     for _ in range(6):       # Newton on g(t) = (P(t) - x) . P'(t) = 0
