@@ -217,21 +217,38 @@ def deformation_extent(model, axis=1, spacing=None):
     return float((A - B) / (A + B))
 
 
-def interface_points(x, phase, dx, side=1, pair_max=1.2):
-    """Midpoints of the pairs of particles of different phase (``side`` and the rest)
-    closer than ``pair_max`` dx: points on the phase boundary, which lies between the
-    two phases' first rows whatever the arrangement of the rows behind them."""
+#: pairs of the first rows within this many dx of each other give the boundary points
+#: of :func:`interface_points`; a steady circulation opens the gap between the first rows
+#: at its outflow stagnation points (SD1 at 80, mu = 10, E0 = 1: 2.3 dx at the poles by
+#: t = 150 s), and a 1.2 dx cut then left no points there
+INTERFACE_PAIR_MAX = 3.0
+
+
+def interface_points(x, phase, dx, side=1, pair_max=INTERFACE_PAIR_MAX, tol=0.5):
+    """Midpoints of the pairs of the two phases' first rows: particles of different phase
+    (``side`` and the rest) closer than ``pair_max`` dx and within ``tol`` dx of each
+    member's nearest distance to the other phase (so a second row, one spacing behind
+    the first, does not pair with the other phase's first row). Points on the phase
+    boundary, which lies between the two phases' first rows whatever the arrangement of
+    the rows behind them, and wherever the gap between the first rows has opened."""
     ins = np.asarray(phase) == side
     if not ins.any() or ins.all():
         return np.empty((0, x.shape[1]))
     xi, xo = x[ins], x[~ins]
-    pairs = cKDTree(xo).query_ball_point(xi, pair_max * dx)
-    a = np.repeat(np.arange(len(xi)), [len(q) for q in pairs])
+    ti, to = cKDTree(xi), cKDTree(xo)
+    di, _ = to.query(xi)            # each member's nearest distance to the other phase
+    do, _ = ti.query(xo)
+    near = di < pair_max * dx
+    idx = np.nonzero(near)[0]
+    pairs = to.query_ball_point(xi[idx], pair_max * dx)
+    a = np.repeat(idx, [len(q) for q in pairs])
     b = np.fromiter((j for q in pairs for j in q), dtype=np.int64, count=len(a))
-    return 0.5 * (xi[a] + xo[b])
+    r = np.linalg.norm(xi[a] - xo[b], axis=1)
+    keep = (r <= di[a] + tol * dx) & (r <= do[b] + tol * dx)
+    return 0.5 * (xi[a[keep]] + xo[b[keep]])
 
 
-def deformation_interface(model, axis=1, modes=4, pair_max=1.2):
+def deformation_interface(model, axis=1, modes=4, pair_max=INTERFACE_PAIR_MAX):
     """D = (A - B)/(A + B) of the phase boundary: a Fourier series r(theta) about the
     drop's centroid (:func:`sphehd.physics.ghost_fluid.star_curve`, ``modes`` terms)
     fitted to :func:`interface_points`; A and B its diameters along

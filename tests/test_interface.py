@@ -94,6 +94,39 @@ def test_deformation_interface_reads_the_phase_boundary():
     assert abs(dg.deformation_interface(sim.model)) < 1e-4
 
 
+def test_deformation_interface_where_the_first_rows_have_parted():
+    """A steady circulation opens the gap between the two phases' first rows at its
+    outflow stagnation points (2.3 dx at the poles of SD1 at 80, mu = 10, by t = 150 s).
+    With the particles within 0.9 dx of the boundary removed on both sides over 40
+    degrees around each pole (a gap of about 2.8 dx there), the boundary points still
+    cover the poles and D reads within 0.003 (measured 0.0483 for 0.05); the 1.2 dx
+    pair cut of session 12 left no points there (its 4-mode fit extrapolates to the
+    same D here, but in the imposed-traction run at a = 6 dx it fell from 0.0042 to 0
+    within 20 s as the poles' points dropped out)."""
+    from types import SimpleNamespace as NS
+    from sphehd import diagnostics as dg
+    rng = np.random.default_rng(2)
+    dx = 1.0 / 20
+    g = np.arange(-2 + dx / 2, 2, dx)
+    X, Y = np.meshgrid(g, g)
+    x = np.column_stack([X.ravel(), Y.ravel()]) + rng.uniform(-0.1, 0.1, (g.size**2, 2)) * dx
+    phi = np.arctan2(x[:, 1], x[:, 0])
+    D = 0.05
+    rb = 1.0 - D * np.cos(2 * phi)
+    r = np.hypot(x[:, 0], x[:, 1])
+    pole = np.abs(np.cos(phi)) < np.sin(np.radians(20))
+    keep = ~(pole & (np.abs(r - rb) < 0.9 * dx))
+    x, r, rb = x[keep], r[keep], rb[keep]
+    phase = (r < rb).astype(np.int8)
+    m = NS(particles=NS(x=x, phase=phase, vol=np.full(len(x), dx * dx)), dx=dx)
+    pts = dg.interface_points(x, phase, dx)
+    tp = np.abs(np.cos(np.arctan2(pts[:, 1], pts[:, 0]))) < 0.1
+    assert tp.sum() >= 4
+    assert len(dg.interface_points(x, phase, dx, pair_max=1.2)[np.abs(np.cos(np.arctan2(
+        *dg.interface_points(x, phase, dx, pair_max=1.2).T[::-1]))) < 0.1]) == 0
+    assert abs(dg.deformation_interface(m, axis=1) - D) < 0.003
+
+
 def test_boundary_curvature_of_a_circle():
     """numerics.curvature = "boundary" (session 12): a parabola through the midpoints of
     the drop-bulk pairs near each row. On the ring-lattice circle (15 / 30 / 50 particles

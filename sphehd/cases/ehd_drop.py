@@ -30,9 +30,9 @@ centre) or until ``t_end`` (300 s), in which case ``steady`` is false.
 
 Metrics: ``D`` (mean over the last T2 of the C = 0.5 contour extents, SPEC 7; signed,
 > 0 prolate along the field), ``D_moments`` (second moments), ``D_interface`` (the
-same extents of a Fourier curve fitted to the midpoints of the pairs of drop and bulk
-particles closer than 1.2 dx: the phase boundary itself; session 12,
-:func:`sphehd.diagnostics.deformation_interface`), ``D_2D`` (theory),
+same extents of a Fourier curve fitted to the midpoints of the pairs of the drop's and
+the bulk's first rows: the phase boundary itself; session 12, pairs of any gap up to
+3 dx since session 13, :func:`sphehd.diagnostics.deformation_interface`), ``D_2D`` (theory),
 ``D_over_D2D``, ``Ca_E``, ``D_rel_error`` against the Basilisk reference of the preset,
 ``t_steady``, ``centroid_drift`` (/a), ``area_drift``, ``u_theta_45`` (surface tangential
 velocity at 45 degrees from the field: the coefficient c of a least-squares fit
