@@ -57,7 +57,11 @@ class Numerics:
     # 2.9e-4 -> 1.1e-4, and it holds a low-field drop's deformation (SD1, mu 10, E0 0.25,
     # 80: D / D_2D 0.84 -> 1.01); but the EHD drops at E0 = 1 / 0.5 deform half as much
     # (0.48 / 0.63), the imposed-stress circulation at a = 6 dx falls 0.95 -> 0.85 and
-    # bubble_breakup at 36 crossed a wall: not the default (docs/status.md, session 12)
+    # bubble_breakup at 36 crossed a wall: not the default (docs/status.md, session 12).
+    # Session 13: its pairs reach 2.5 dx (the 1.5 dx of session 12 lost the poles' points
+    # once a circulation had opened the gap there, and SD1 at E0 = 1 then stretched
+    # without bound); SD1 at 80, mu 10, E0 = 1 still falls to 0.63 D_2D by t = 300 s: the
+    # row fits are noisy where the first rows interleave (-5.8 to 4.4 / a at the equator)
     curvature: str = param("corrected", choices=("adami", "corrected", "boundary"),
                            doc="curvature form: of the colour gradient's normals, or of the "
                                "phase boundary ('boundary', 2D; physics/interface.py)")

@@ -296,20 +296,26 @@ def _fill_unfitted(ptr, col, rel, kappa, fitted, n):
 
 
 #: pairs of drop and bulk particles closer than this (in dx) give the boundary points of
-#: "boundary" curvature: beyond the 1.41 dx of a lattice's diagonal pairs (whose
-#: midpoints lie on the boundary too), short of the first row of one phase and the second
-#: of the other (2 dx); with 1.2 dx a gap opened to 1.2 dx at the outflow poles of a
-#: circulating drop left too few points there (imposed traction, a = 6 dx, t = 270 s)
-BOUNDARY_PAIR = 1.5
+#: "boundary" curvature, when each member is also within dx / 2 of its nearest distance
+#: to the other phase (which keeps a second row, one spacing behind the first, out). A
+#: steady circulation opens the gap between the first rows at its outflow stagnation
+#: points like exp(2 U t / a) (SD1 at 80, mu = 10, E0 = 1: 1.7 dx at the poles by t =
+#: 150 s); with the 1.5 dx of session 12 the poles then had no points, their curvature
+#: fell to 0.58 of the shape's and the drop stretched without bound (D 0.06 -> 0.18 by
+#: t = 144 s); with 2.5 dx the same run follows the default's D(t) to within 0.005 up to
+#: t = 200 s (both dip to 0.051 at t = 145-160 s and come back when particles refill the
+#: poles' gap), but then falls to 0.038 at 300 s (the default: 0.060)
+BOUNDARY_PAIR = 2.5
 
 
 def boundary_curvature(ptr, col, x_all, c_all, nhat, reliable, kappa_c, n, dx, support):
     """Curvature of the phase boundary itself (``numerics.curvature = "boundary"``,
     session 12; 2D): the boundary points are the midpoints of the pairs of drop and bulk
     particles closer than :data:`BOUNDARY_PAIR` dx and within dx / 2 of each member's
-    nearest distance to the other phase (on the drops' ring lattice they lie on the
-    circle to O(dx^2 / a)), and each reliable row fits a parabola to those within ``support`` +
-    0.6 dx of it (:func:`_boundary_fit`; the points the neighbour list reaches), a height-function-like estimate in the row's
+    nearest distance to the other phase (the first rows, whatever their gap; on the
+    drops' ring lattice they lie on the circle to O(dx^2 / a)), and each reliable row
+    fits a parabola to those within ``support`` + 0.6 dx of it (:func:`_boundary_fit`;
+    the points the neighbour list reaches), a height-function-like estimate in the row's
     frame (cf. Cummins, Francois & Kothe 2005 for VOF). The colour-function forms
     differentiate n^ = grad C / |grad C| over the band of 2h each side, so they read the
     rows behind the first ones as well: a steady circulation packs those against the
