@@ -28,6 +28,7 @@ import contextlib
 import numpy as np
 
 import sphehd
+from sphehd import diagnostics as dg
 from sphehd.cases import ehd_drop
 from sphehd.physics.surface_tension import csf_balanced
 from sphehd.cli import _parse_sets
@@ -79,24 +80,6 @@ def _with_traction(A, T):
         ehd_drop.build = orig
 
 
-def first_rings(final, dx, half_width=10.0):
-    """Radii (in dx) of the outermost drop particle and the innermost bulk particle within
-    +/- ``half_width`` degrees of the equator and of the poles (both sides averaged)."""
-    x, ph = final["x"], final["phase"]
-    c = x[ph == 1].mean(axis=0)
-    r = np.hypot(*(x - c).T) / dx
-    th = np.degrees(np.arctan2(x[:, 1] - c[1], x[:, 0] - c[0]))
-    out = {}
-    for name, centres in (("equator", (0.0, 180.0)), ("pole", (90.0, -90.0))):
-        drop, bulk = [], []
-        for c0 in centres:
-            s = np.abs((th - c0 + 180.0) % 360.0 - 180.0) < half_width
-            drop.append(r[s & (ph == 1)].max())
-            bulk.append(r[s & (ph == 0)].min())
-        out[name] = (float(np.mean(drop)), float(np.mean(bulk)))
-    return out
-
-
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--normal", type=float, default=0.0, help="A of A cos 2 theta (N/m^2)")
@@ -119,7 +102,7 @@ def main(argv=None):
     a = params.R_drop
     theory = (args.normal * a / 3.0 + args.tangential * a / 6.0) / gamma
     m = met["metrics"]
-    rings = first_rings(run["final"], met["dx"])
+    rings = dg.first_rows(run["final"]["x"], run["final"]["phase"], met["dx"])
     print(f"D {m['D']:.5f} (D_moments {m['D_moments']:.5f}, max {np.max(run['series']['D']):.5f}),"
           f" theory {theory:.5f}; status {met['status']}, t = {met['sim_time']:.0f} s")
     for name, (rd, rb) in rings.items():

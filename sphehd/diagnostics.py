@@ -248,6 +248,46 @@ def interface_points(x, phase, dx, side=1, pair_max=INTERFACE_PAIR_MAX, tol=0.5)
     return 0.5 * (xi[a[keep]] + xo[b[keep]])
 
 
+def first_rows(x, phase, dx, axis=1, half_width=10.0, side=1):
+    """Radii (in dx, from the drop's centroid) of the outermost particle of phase ``side``
+    (a drop) and the innermost of the other phase, within +/- ``half_width`` degrees of
+    the drop's axis along ``axis`` (the "poles") and across it (the "equator"), each
+    averaged over the two sides: ``{"pole": (r_drop, r_bulk), "equator": (...)}``."""
+    x = np.asarray(x)
+    ins = np.asarray(phase) == side
+    c = x[ins].mean(axis=0)
+    r = np.hypot(*(x - c).T) / dx
+    th = np.degrees(np.arctan2(x[:, 1] - c[1], x[:, 0] - c[0]))
+    along = 90.0 if axis == 1 else 0.0
+    out = {}
+    for name, centres in (("pole", (along, along + 180.0)),
+                          ("equator", (along + 90.0, along - 90.0))):
+        drop, bulk = [], []
+        for c0 in centres:
+            s = np.abs((th - c0 + 180.0) % 360.0 - 180.0) < half_width
+            if (s & ins).any() and (s & ~ins).any():
+                drop.append(r[s & ins].max())
+                bulk.append(r[s & ~ins].min())
+        out[name] = (float(np.mean(drop)), float(np.mean(bulk))) if drop else (np.nan, np.nan)
+    return out
+
+
+def first_row_gaps(x, phase, dx, axis=1, half_width=10.0, side=1):
+    """Radial gap (in dx) between the drop's and the bulk's first rows at the poles and
+    at the equator (:func:`first_rows`): ``{"pole": g_p, "equator": g_e}``; 1 on the
+    drops' ring lattice at t = 0. A steady circulation drives them apart at its outflow
+    stagnation points and together at its inflow ones, as the streamlines there leave
+    and approach the interface at the strain rate e = 2 U / a of SPEC V4's flow:
+    measured on SD1 at 80 (mu = 10, E0 = 1, U = 1.0e-3 m/s, e = 0.004 1/s) the
+    equator's gap fell as exp(-e t) (0.82 / 0.70 / 0.45 / 0.39 at t = 50 / 100 / 200 /
+    225 s against 0.82 / 0.67 / 0.45 / 0.41) and the poles' grew as exp(e t) (1.20 /
+    1.54 / 1.72 at t = 50 / 100 / 125 s against 1.22 / 1.49 / 1.65) until particles
+    refilled them (session 13). A measure of how far the particle arrangement at the
+    interface has been strained."""
+    rows = first_rows(x, phase, dx, axis, half_width, side)
+    return {k: rb - rd for k, (rd, rb) in rows.items()}
+
+
 def deformation_interface(model, axis=1, modes=4, pair_max=INTERFACE_PAIR_MAX):
     """D = (A - B)/(A + B) of the phase boundary: a Fourier series r(theta) about the
     drop's centroid (:func:`sphehd.physics.ghost_fluid.star_curve`, ``modes`` terms)

@@ -159,3 +159,27 @@ def test_boundary_curvature_is_2d_only_with_a_named_error():
     with pytest.raises(ConfigError, match="curvature = 'boundary' is 2D only"):
         Model(lattice_particles(lo, hi, 0.25), Box(lo, hi), 0.25, [Fluid(rho=1.0, mu=1.0)],
               [], numerics=Numerics(curvature="boundary"), geometry=InterfaceGeometry())
+
+
+def test_first_row_gaps_read_the_rows_at_the_poles_and_the_equator():
+    """diagnostics.first_row_gaps: 1 dx at the poles and the equator of the ring-lattice
+    drop at t = 0; moving the drop's particles within 15 degrees of the poles inward by
+    0.3 dx and the bulk's within 15 degrees of the equator inward by 0.4 dx reads 1.3
+    and 0.6 (to 1e-4), each region on its own."""
+    from sphehd import diagnostics as dg
+    sim = lp.build(resolve(lp.Params, {"resolution": 60, "layout": "rings"}))
+    m = sim.model
+    x, ph, dx = m.particles.x.copy(), m.particles.phase, m.dx
+    g0 = dg.first_row_gaps(x, ph, dx, axis=1)
+    assert abs(g0["pole"] - 1) < 1e-6 and abs(g0["equator"] - 1) < 1e-6, g0
+    c = x[ph == 1].mean(axis=0)
+    rel = x - c
+    r = np.hypot(*rel.T)
+    th = np.degrees(np.arctan2(rel[:, 1], rel[:, 0]))
+    near_pole = np.abs(np.abs(th) - 90) < 15
+    near_eq = (np.abs(th) < 15) | (np.abs(th) > 165)
+    move = np.where((ph == 1) & near_pole, -0.3 * dx, 0.0) \
+        + np.where((ph == 0) & near_eq & (r < 0.0105), -0.4 * dx, 0.0)
+    x2 = c + rel * ((r + move) / r)[:, None]
+    g = dg.first_row_gaps(x2, ph, dx, axis=1)
+    assert abs(g["pole"] - 1.3) < 1e-4 and abs(g["equator"] - 0.6) < 1e-4, g

@@ -44,10 +44,13 @@ half a radius: the R < S drops drift sideways, SPEC V3), ``circulation_inner_rat
 (the circulation inside the drop against SPEC V4's Stokes flow, away from the smeared
 interface: :func:`_profile_metrics`), ``tangential_stress_ratio`` (the electric force's
 tangential moment against the sharp-interface stress: :func:`tangential_stress_ratio`);
+``gap_pole`` and ``gap_equator`` (the final radial gap, in dx, between the drop's and the
+bulk's first rows at the poles and at the equator: 1 at t = 0; how far a circulation
+has strained the arrangement at the interface, :func:`sphehd.diagnostics.first_row_gaps`);
 SPEC V4's profiles of the final state (v_r along theta = 0, v_theta along 45 degrees,
 with the Stokes values) go to profiles.csv. ``E0 = 0`` with an
 initial deformation ``D0`` (area-preserving ellipse) is the free capillary oscillation. The series D(t),
-D_moments(t), D_interface(t), centroid and u_theta_45(t) go to series.csv.
+D_moments(t), D_interface(t), centroid, u_theta_45(t) and the two gaps go to series.csv.
 
 Numerical override (declared, SPEC 12): ``shift_alpha = 0.2``, ``void_relax = 0.05``
 (``numerics_overrides`` says
@@ -390,11 +393,13 @@ def build(p: Params, numerics=None) -> Simulation:
         m = s.model
         cen = dg.centroid(m)
         Dm, _ = dg.deformation_moments(m, axis=1)
+        gaps = dg.first_row_gaps(m.particles.x, m.particles.phase, m.dx, axis=1)
         s.record(t=m.time, D=dg.deformation_extent(m, axis=1), D_moments=Dm,
                  D_interface=dg.deformation_interface(m, axis=1),
                  centroid_x=cen[0], centroid_y=cen[1],
                  u_theta_45=surface_u_theta(m, c, p.R_drop),
-                 max_speed=dg.max_speed(m), area_drift=dg.area(m) / s.area0 - 1.0)
+                 max_speed=dg.max_speed(m), area_drift=dg.area(m) / s.area0 - 1.0,
+                 gap_pole=gaps["pole"], gap_equator=gaps["equator"])
     sim.add_callback(rec, every_time=T2 / 40, name="series")
     if p.steady_stop:
         sim.stop_when = steady_test
@@ -521,6 +526,8 @@ def measure(sim) -> dict:
            if p.E0 > 0 else np.nan,
            "oscillation_period": oscillation_period(s["t"], s["D"]),
            "max_speed": float(s["max_speed"][-1])}
+    for k in ("gap_pole", "gap_equator"):     # the final state's (session 13)
+        out[k] = float(s[k][-1]) if k in s else np.nan
     out["circulation"] = "equator_to_pole" if out["u_theta_45"] < 0 else "pole_to_equator"
     out.update(_profile_metrics(sim, ref))
     out.update(_before_drift(sim, s))
