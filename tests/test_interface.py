@@ -183,3 +183,44 @@ def test_first_row_gaps_read_the_rows_at_the_poles_and_the_equator():
     x2 = c + rel * ((r + move) / r)[:, None]
     g = dg.first_row_gaps(x2, ph, dx, axis=1)
     assert abs(g["pole"] - 1.3) < 1e-4 and abs(g["equator"] - 0.6) < 1e-4, g
+
+
+def test_relay_band_restores_the_rows_and_keeps_the_boundary():
+    """physics.relay (session 13): a ring-lattice drop whose first rows have been pushed
+    0.3 dx toward the interface near the equator and 0.3 dx away from it near the poles
+    (gaps 0.4 and 1.6 dx, as a circulation leaves them) is re-laid: the gaps come back to
+    1 dx within 0.1, the particles of each phase stay theirs, the boundary's D stays
+    within 1e-3 of 0, and a uniform velocity and a pressure that jumps across the
+    interface are carried over exactly (own-phase pressure interpolation)."""
+    from types import SimpleNamespace as NS
+    from sphehd import diagnostics as dg
+    from sphehd.physics.relay import relay_band, relay_particles
+    sim = lp.build(resolve(lp.Params, {"resolution": 80, "layout": "rings"}))
+    m = sim.model
+    x, ph, dx = m.particles.x.copy(), m.particles.phase.copy(), m.dx
+    c = x[ph == 1].mean(axis=0)
+    rel = x - c
+    r = np.hypot(*rel.T)
+    th = np.degrees(np.arctan2(rel[:, 1], rel[:, 0]))
+    eq = (np.abs(th) < 20) | (np.abs(th) > 160)
+    pole = np.abs(np.abs(th) - 90) < 20
+    first = np.abs(r - 0.01) < 0.6 * dx
+    toward = np.where(ph == 1, 1.0, -1.0)            # +: toward the interface
+    move = 0.3 * dx * toward * (first & eq) - 0.3 * dx * toward * (first & pole)
+    x = c + rel * ((r + move) / r)[:, None]
+    g = dg.first_row_gaps(x, ph, dx, axis=1)
+    assert abs(g["equator"] - 0.4) < 0.01 and abs(g["pole"] - 1.6) < 0.01, g
+    x_new, moved, info = relay_band(x, ph, dx, width=3)
+    g = dg.first_row_gaps(x_new, ph, dx, axis=1)
+    assert abs(g["equator"] - 1) < 0.1 and abs(g["pole"] - 1) < 0.1, g
+    assert info["inside"] > 0 and info["outside"] > 0 and moved.sum() == info["inside"] + info["outside"]
+    mm = NS(particles=NS(x=x_new, phase=ph, vol=np.full(len(x), dx * dx)), dx=dx)
+    assert abs(dg.deformation_interface(mm, axis=1)) < 1e-3
+    # fields: uniform v, piecewise-constant p
+    m.particles.x = x
+    m.particles.v = np.tile([1.0, -2.0], (len(x), 1))
+    m.particles.p = np.where(ph == 1, 3.0, 1.0)
+    relay_particles(m, width=3)
+    np.testing.assert_allclose(m.particles.x, x_new)
+    np.testing.assert_allclose(m.particles.v, np.tile([1.0, -2.0], (len(x), 1)), atol=1e-12)
+    np.testing.assert_allclose(m.particles.p, np.where(ph == 1, 3.0, 1.0), atol=1e-12)

@@ -129,6 +129,11 @@ class Params:
     pressure_bc: str = param("mean_zero", choices=("mean_zero", "dirichlet_top"),
                              doc="pressure condition")
     mode: str = param("leaky", choices=("leaky", "perfect"), doc="dielectric model")
+    relay_every: float = param(0.0, unit="s", low=0.0,
+                               doc="re-lay the interface band on rows parallel to the "
+                                   "boundary every this many seconds (0: never; "
+                                   "physics/relay.py)")
+    relay_width: int = param(3, low=1, high=8, doc="rows each side re-laid by relay_every")
 
     def validate(self):
         materials(self)
@@ -401,6 +406,13 @@ def build(p: Params, numerics=None) -> Simulation:
                  max_speed=dg.max_speed(m), area_drift=dg.area(m) / s.area0 - 1.0,
                  gap_pole=gaps["pole"], gap_equator=gaps["equator"])
     sim.add_callback(rec, every_time=T2 / 40, name="series")
+    if p.relay_every > 0:
+        from ..physics.relay import relay_particles
+
+        def relay(s):
+            if s.model.time > 0:
+                relay_particles(s.model, width=p.relay_width)
+        sim.add_callback(relay, every_time=p.relay_every, name="relay")
     if p.steady_stop:
         sim.stop_when = steady_test
     return sim
@@ -528,6 +540,8 @@ def measure(sim) -> dict:
            "max_speed": float(s["max_speed"][-1])}
     for k in ("gap_pole", "gap_equator"):     # the final state's (session 13)
         out[k] = float(s[k][-1]) if k in s else np.nan
+    # the re-lays so far (the callback runs at the first step past each multiple)
+    out["relay_count"] = int(sim.model.time // p.relay_every) if p.relay_every > 0 else 0
     out["circulation"] = "equator_to_pole" if out["u_theta_45"] < 0 else "pole_to_equator"
     out.update(_profile_metrics(sim, ref))
     out.update(_before_drift(sim, s))

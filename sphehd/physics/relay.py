@@ -1,0 +1,133 @@
+"""Re-laying the interface band of a star-shaped phase region (session 13; 2D; an option
+of ``ehd_drop``: ``relay_every``).
+
+Why: near the stagnation points of a steady circulation the particles of the first rows
+follow the streamlines, which approach the interface at its inflow points and leave it
+at its outflow ones at the strain rate e (2 U / a for SPEC V4's flow), so the gap between
+the two phases' first rows closes like exp(-e t) at the former and opens like exp(e t) at
+the latter (measured: :func:`sphehd.diagnostics.first_row_gaps`). The layer between the
+interface and the first rows that the streamlines closest to the interface fill in the
+continuum carries no particles, and every colour-function reading (the C = 0.5 contour,
+the moments, the curvature and with it the capillary force) sees the strained rows as a
+deformation. Xu shifting, driven by number-density gradients, does not see an
+anisotropic arrangement of uniform density, and holding the first rows at the interface
+stops the exchange of particles between the rows and the interior that the circulation
+needs (both measured in session 13).
+
+What: the remeshing of remeshed SPH (Chaniotis, Poulikakos & Koumoutsakos 2002, J. Comput.
+Phys. 182), only in a band of ``width`` rows each side of the interface and on rows
+parallel to it. The boundary is the Fourier curve r(theta) about the region's centroid
+(:func:`sphehd.physics.ghost_fluid.star_curve`) through the midpoints of the first-row
+pairs (:func:`sphehd.diagnostics.interface_points`); the particles of each phase within
+``width`` dx of it move onto ``width`` rows at (k + 1/2) dx from the curve along its
+normal, spaced evenly by arc length, the count of each row proportional to its length
+so that each phase keeps its particles (and its mass) exactly. The velocity and the
+carried fields are interpolated to the new positions by Shepard averages over the old
+particles (support 2h), the pressure over the old particles of the row's own phase (it
+jumps across the interface).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+#: samples of the boundary curve per row when placing particles by arc length
+_SAMPLES = 4001
+
+
+def _offset_curve(curve, c, offset, samples=_SAMPLES):
+    """Points of the curve displaced by ``offset`` along its outward normal, closed
+    (the first point repeated at the end), shape (samples, 2)."""
+    t = np.linspace(0.0, 2.0 * np.pi, samples)
+    r, r1, _ = curve(t)
+    ct, st = np.cos(t), np.sin(t)
+    px, py = r * ct, r * st
+    tx, ty = r1 * ct - r * st, r1 * st + r * ct          # d/dtheta of the point
+    tn = np.hypot(tx, ty)
+    nx, ny = ty / tn, -tx / tn                           # outward for counter-clockwise
+    return np.column_stack([c[0] + px + offset * nx, c[1] + py + offset * ny])
+
+
+def _row(q, n, stagger):
+    """``n`` points evenly spaced by arc length along the closed polyline ``q``."""
+    seg = np.hypot(*np.diff(q, axis=0).T)
+    s = np.concatenate([[0.0], np.cumsum(seg)])
+    target = (np.arange(n) + 0.5 * stagger) / n * s[-1]
+    return np.column_stack([np.interp(target, s, q[:, 0]), np.interp(target, s, q[:, 1])])
+
+
+def _counts(lengths, total, dx):
+    """Particles per row: proportional to the row lengths, summing to ``total``."""
+    want = np.asarray(lengths) / dx
+    counts = np.floor(want * total / want.sum()).astype(np.int64)
+    rest = total - counts.sum()
+    order = np.argsort(-(want * total / want.sum() - counts))
+    counts[order[:rest]] += 1
+    return counts
+
+
+def relay_band(x, phase, dx, width=3, modes=8, side=1):
+    """New positions for the particles of the interface band (see the module docstring).
+
+    Returns (x_new, moved, info): the (n, 2) positions with the band's particles moved,
+    the boolean mask of the moved particles, and a dict with the particle counts of the
+    two halves of the band and the number of rows. Raises ValueError if the phase
+    region has too few boundary points for the curve."""
+    from ..diagnostics import interface_points
+    from .ghost_fluid import star_curve
+    x = np.asarray(x, dtype=np.float64)
+    if x.shape[1] != 2:
+        raise ValueError("relay_band: 2D positions only")
+    ins = np.asarray(phase) == side
+    c = x[ins].mean(axis=0)
+    pts = interface_points(x, phase, dx, side=side)
+    if len(pts) < 4 * modes + 2:
+        raise ValueError(f"relay_band: {len(pts)} boundary points, fewer than the "
+                         f"{4 * modes + 2} a {modes}-mode curve needs")
+    curve = star_curve(pts - c, modes)
+    rel = x - c
+    r = np.hypot(rel[:, 0], rel[:, 1])
+    d = r - curve(np.arctan2(rel[:, 1], rel[:, 0]))[0]      # > 0 outside (radial)
+    x_new = x.copy()
+    moved = np.zeros(len(x), dtype=bool)
+    info = {"rows": int(width)}
+    for name, sel, sign in (("inside", ins & (d > -width * dx), -1.0),
+                            ("outside", ~ins & (d < width * dx), 1.0)):
+        idx = np.nonzero(sel)[0]
+        offsets = sign * (np.arange(width) + 0.5) * dx
+        curves = [_offset_curve(curve, c, o) for o in offsets]
+        lengths = [np.hypot(*np.diff(q, axis=0).T).sum() for q in curves]
+        counts = _counts(lengths, len(idx), dx)
+        new = np.vstack([_row(q, k, (i % 2)) for i, (q, k) in enumerate(zip(curves, counts))])
+        x_new[idx] = new
+        moved[idx] = True
+        info[name] = int(len(idx))
+    return x_new, moved, info
+
+
+def relay_particles(model, width=3, modes=8):
+    """Re-lay the interface band of ``model`` (phase 1 the star-shaped region) in place:
+    positions, then v and the carried fields (Shepard over all old particles) and p
+    (over the old particles of each moved particle's phase). Returns the info dict of
+    :func:`relay_band`."""
+    from ..diagnostics import shepard_points
+    p = model.particles
+    x_old = p.x.copy()
+    x_new, moved, info = relay_band(x_old, p.phase, model.dx, width, modes)
+    xm = x_new[moved]
+    p.v = p.v.copy()
+    p.v[moved] = shepard_points(x_old, p.v, xm, model.h, model.kind)
+    for k, f in list(p.fields.items()):
+        f = np.asarray(f, dtype=np.float64)
+        flat = f.reshape(len(f), -1)
+        out = flat.copy()
+        out[moved] = shepard_points(x_old, flat, xm, model.h, model.kind)
+        p.fields[k] = out.reshape(f.shape)
+    pres = p.p.copy()
+    for ph in np.unique(p.phase[moved]):
+        own = p.phase == ph
+        tgt = moved & own
+        pres[tgt] = shepard_points(x_old[own], p.p[own, None], x_new[tgt], model.h,
+                                   model.kind)[:, 0]
+    p.p = pres
+    p.x = x_new
+    return info
