@@ -73,18 +73,25 @@ def test_csf_is_balanced_by_pressure_of_same_operator():
     assert np.abs(gp).max() > 0
 
 
+def jittered_lattice(dx, jitter, seed):
+    """A square lattice of spacing dx over [-2, 2]^2, each particle moved by up to
+    ``jitter`` dx along each axis; returns the positions and their polar angles."""
+    rng = np.random.default_rng(seed)
+    g = np.arange(-2 + dx / 2, 2, dx)
+    X, Y = np.meshgrid(g, g)
+    x = np.column_stack([X.ravel(), Y.ravel()]) \
+        + rng.uniform(-jitter, jitter, (g.size**2, 2)) * dx
+    return x, np.arctan2(x[:, 1], x[:, 0])
+
+
 def test_deformation_interface_reads_the_phase_boundary():
     """diagnostics.deformation_interface: D of an ellipse-like boundary r = a (1 - D cos
     2 phi) cut from a jittered lattice (a = 30 dx) within 0.003, the sign prolate along
     y; the ring-lattice drop at t = 0 reads 0 to 1e-4."""
     from types import SimpleNamespace as NS
     from sphehd import diagnostics as dg
-    rng = np.random.default_rng(1)
     dx = 1.0 / 30
-    g = np.arange(-2 + dx / 2, 2, dx)
-    X, Y = np.meshgrid(g, g)
-    x = np.column_stack([X.ravel(), Y.ravel()]) + rng.uniform(-0.15, 0.15, (g.size**2, 2)) * dx
-    phi = np.arctan2(x[:, 1], x[:, 0])
+    x, phi = jittered_lattice(dx, 0.15, seed=1)
     for D in (0.0, 0.02, -0.06):
         phase = (np.hypot(x[:, 0], x[:, 1]) < 1.0 - D * np.cos(2 * phi)).astype(np.int8)
         m = NS(particles=NS(x=x, phase=phase, vol=np.full(len(x), dx * dx)), dx=dx)
@@ -105,12 +112,8 @@ def test_deformation_interface_where_the_first_rows_have_parted():
     within 20 s as the poles' points dropped out)."""
     from types import SimpleNamespace as NS
     from sphehd import diagnostics as dg
-    rng = np.random.default_rng(2)
     dx = 1.0 / 20
-    g = np.arange(-2 + dx / 2, 2, dx)
-    X, Y = np.meshgrid(g, g)
-    x = np.column_stack([X.ravel(), Y.ravel()]) + rng.uniform(-0.1, 0.1, (g.size**2, 2)) * dx
-    phi = np.arctan2(x[:, 1], x[:, 0])
+    x, phi = jittered_lattice(dx, 0.1, seed=2)
     D = 0.05
     rb = 1.0 - D * np.cos(2 * phi)
     r = np.hypot(x[:, 0], x[:, 1])
