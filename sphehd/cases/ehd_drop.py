@@ -132,7 +132,7 @@ class Params:
     relay_every: float = param(0.0, unit="s", low=0.0,
                                doc="re-lay the interface band on rows parallel to the "
                                    "boundary every this many seconds (0: never; "
-                                   "physics/relay.py)")
+                                   "experimental, physics/relay.py)")
     relay_width: int = param(3, low=1, high=8, doc="rows each side re-laid by relay_every")
 
     def validate(self):

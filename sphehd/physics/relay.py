@@ -18,13 +18,22 @@ What: the remeshing of remeshed SPH (Chaniotis, Poulikakos & Koumoutsakos 2002, 
 Phys. 182), only in a band of ``width`` rows each side of the interface and on rows
 parallel to it. The boundary is the Fourier curve r(theta) about the region's centroid
 (:func:`sphehd.physics.ghost_fluid.star_curve`) through the midpoints of the first-row
-pairs (:func:`sphehd.diagnostics.interface_points`); the particles of each phase within
-``width`` dx of it move onto ``width`` rows at (k + 1/2) dx from the curve along its
-normal, spaced evenly by arc length, the count of each row proportional to its length
-so that each phase keeps its particles (and its mass) exactly. The velocity and the
+pairs (:func:`sphehd.diagnostics.interface_points`); as many of each phase's particles
+nearest to it as ``width`` rows spaced dx hold move onto those rows, at (k + 1/2) dx from
+the curve along its normal, spaced evenly by arc length (each particle keeps its phase,
+so each phase keeps its particles and its mass exactly). The velocity and the
 carried fields are interpolated to the new positions by Shepard averages over the old
 particles (support 2h), the pressure over the old particles of the row's own phase (it
 jumps across the interface).
+
+Measured (session 13; SD1, mu = 10): at resolution 80 (a = 10 dx), re-laid every 10 s,
+the gaps stay within 0.06 dx of 1 and D / D_2D is 1.07-1.10 at E0 = 1, 0.5 and 0.25
+(without it 0.978 / 0.953 / 0.837: the strained rows' reading falls as E0 falls).
+Experimental: the first steps after a re-lay carry a velocity spike of 7-8 times the
+flow's speed at 80 (in the re-laid rows), 20-26 times at 160, where SPEC 12's blow-up
+test stopped all three (E0 = 0.25, 0.5, 1) at a re-lay (t = 10, 30, 40 s); its cause is
+not found (not the density term of the PPE: without it the spike is 4 times
+the flow's).
 """
 from __future__ import annotations
 
@@ -90,12 +99,17 @@ def relay_band(x, phase, dx, width=3, modes=8, side=1):
     x_new = x.copy()
     moved = np.zeros(len(x), dtype=bool)
     info = {"rows": int(width)}
-    for name, sel, sign in (("inside", ins & (d > -width * dx), -1.0),
-                            ("outside", ~ins & (d < width * dx), 1.0)):
-        idx = np.nonzero(sel)[0]
+    for name, own, sign in (("inside", ins, -1.0), ("outside", ~ins, 1.0)):
         offsets = sign * (np.arange(width) + 0.5) * dx
         curves = [_offset_curve(curve, c, o) for o in offsets]
         lengths = [np.hypot(*np.diff(q, axis=0).T).sum() for q in curves]
+        # the rows hold their length / dx particles each (spacing dx, the density of the
+        # particles around them), taken from the phase's particles nearest the boundary:
+        # a strained band can hold more or fewer particles within width dx than rows of
+        # spacing dx do, and laying all of them would pack or thin the rows
+        cand = np.nonzero(own & (np.abs(d) < (width + 2) * dx))[0]
+        total = min(int(round(sum(lengths) / dx)), len(cand))
+        idx = cand[np.argsort(np.abs(d[cand]), kind="stable")[:total]]
         counts = _counts(lengths, len(idx), dx)
         new = np.vstack([_row(q, k, (i % 2)) for i, (q, k) in enumerate(zip(curves, counts))])
         x_new[idx] = new
