@@ -33,7 +33,11 @@ Experimental: the first steps after a re-lay carry a velocity spike of 7-8 times
 flow's speed at 80 (in the re-laid rows), 20-26 times at 160, where SPEC 12's blow-up
 test stopped all three (E0 = 0.25, 0.5, 1) at a re-lay (t = 10, 30, 40 s); its cause is
 not found (not the density term of the PPE: without it the spike is 4 times
-the flow's).
+the flow's). A re-lay moves the band's particles by 0.02-0.12 dx at once (SD1 at 80,
+E0 = 0.25, t = 10 s; with one row re-laid 0.02-0.04 dx and a spike of 1.8 times the
+flow's), where the flow moves them 4e-4 dx per step: spreading the re-lay over many
+steps as a shift toward the new rows (with the shift's Taylor correction of the
+fields) is the next thing to try.
 """
 from __future__ import annotations
 
