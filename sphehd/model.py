@@ -158,6 +158,11 @@ class Model:
               "rho_bar0": np.array([self.rho_bar0.get(k, np.nan) for k in range(len(self.fluids))])}
         for k, v in self.ppe.state().items():
             st["ppe_" + k] = v
+        rs = getattr(self, "relay_shift", None)
+        if rs is not None and rs.steps_left > 0:
+            st["relay_offset"] = rs.offset
+            st["relay_steps"] = rs.steps
+            st["relay_steps_left"] = rs.steps_left
         for term in self.terms:
             solver = getattr(term, "solver", None)
             if solver is not None:
@@ -172,6 +177,10 @@ class Model:
             self.rho_bar0 = {k: float(v) for k, v in enumerate(np.asarray(st["rho_bar0"]))
                              if np.isfinite(v)}
         self.ppe.set_state({k[4:]: v for k, v in st.items() if k.startswith("ppe_")})
+        if "relay_offset" in st:
+            from .physics.relay import GradualRelay
+            self.relay_shift = GradualRelay(st["relay_offset"], int(st["relay_steps"]),
+                                            int(st["relay_steps_left"]))
         for term in self.terms:
             solver = getattr(term, "solver", None)
             pre = f"term_{term.name}_"

@@ -120,6 +120,9 @@ def projection_step(model, dt: float, limiter: str) -> StepInfo:
         dr = shifting.xu_shift(model, ctx, vmax, dt)
         if dr is not None and model.geometry is not None:
             dr = shifting.tangential_near_interface(ctx, dr, model)
+        relay = getattr(model, "relay_shift", None)
+        if relay is not None:
+            dr = relay.shift(model, dr)
         if dr is not None:
             v_all = ctx.ghosts.extend(v_new, ctx.vsign, ctx.voff)
             p_all = ctx.ghosts.extend(pres, *pmap_parts)

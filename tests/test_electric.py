@@ -265,22 +265,24 @@ def test_ehd_drop_short_run_deforms_the_right_way():
 
 def test_ehd_drop_relay_keeps_the_first_rows_and_the_deformation():
     """ehd_drop with ``relay_every`` (physics/relay.py, session 13): SD1 at 48 re-laid
-    every 2 s to t = 10 s deforms as without it (last D within 10 %; measured 0.0270
-    against 0.0291) and keeps its area; the re-lays are counted, and the first rows' gaps
-    stay within 0.1 dx of 1 (1.007 / 0.991 at the poles / equator, 1.089 / 0.947
-    without)."""
+    every 2 s to t = 10 s, each re-lay spread over 20 steps, deforms as without it (last
+    D within 3 %; measured 0.02895 against 0.02907) and keeps its area; the re-lays are
+    counted and the first rows' gaps stay within 0.05 dx of 1 (1.037 / 0.979 at the
+    poles / equator, 1.089 / 0.947 without). At once (relay_steps = 1) it reads 0.0253,
+    13 % less: the instant displacement is what the gradual one avoids."""
     out = {}
-    for every in (0.0, 2.0):
+    for every, steps in ((0.0, 1), (2.0, 20), (2.0, 1)):
         res = run_case("ehd_drop", dict(preset="sd1", resolution=48, t_end=10.0,
-                                        steady_stop=False, relay_every=every),
-                       write=False, quiet=True)
+                                        steady_stop=False, relay_every=every,
+                                        relay_steps=steps), write=False, quiet=True)
         assert res["status"] == "ok", res["reason"]
-        out[every] = res
-    m = out[2.0]["metrics"]
-    assert m["relay_count"] == 5 and out[0.0]["metrics"]["relay_count"] == 0
-    D0, D1 = (out[e]["_sim"].series["D"][-1] for e in (0.0, 2.0))
-    assert abs(D1 / D0 - 1) < 0.1, (D0, D1)
-    assert abs(m["gap_pole"] - 1) < 0.1 and abs(m["gap_equator"] - 1) < 0.1, m
+        out[every, steps] = res
+    m = out[2.0, 20]["metrics"]
+    assert m["relay_count"] == 5 and out[0.0, 1]["metrics"]["relay_count"] == 0
+    D0, D1, D2 = (out[k]["_sim"].series["D"][-1] for k in ((0.0, 1), (2.0, 20), (2.0, 1)))
+    assert abs(D1 / D0 - 1) < 0.03, (D0, D1)
+    assert abs(D2 / D0 - 1) > 2 * abs(D1 / D0 - 1), (D0, D1, D2)
+    assert abs(m["gap_pole"] - 1) < 0.05 and abs(m["gap_equator"] - 1) < 0.05, m
     assert abs(m["area_drift"]) < 5e-3
 
 

@@ -18,7 +18,10 @@ CASE = ("taylor_green", {"resolution": 24, "t_end": 0.2})
 
 
 RESTART_CASES = [CASE, ("ehd_drop", {"resolution": 32, "t_end": 4.0, "steady_stop": False}),
-                 ("tc_migration", {"resolution": 24, "t_end": 0.002})]
+                 ("tc_migration", {"resolution": 24, "t_end": 0.002}),
+                 # a gradual re-lay of the interface band running across the checkpoint
+                 ("ehd_drop", {"resolution": 32, "t_end": 4.0, "steady_stop": False,
+                               "relay_every": 0.3, "relay_steps": 10})]
 
 
 @pytest.mark.parametrize("case", RESTART_CASES, ids=[c[0] for c in RESTART_CASES])

@@ -134,6 +134,9 @@ class Params:
                                    "boundary every this many seconds (0: never; "
                                    "experimental, physics/relay.py)")
     relay_width: int = param(3, low=1, high=8, doc="rows each side re-laid by relay_every")
+    relay_steps: int = param(50, low=1, high=100000,
+                             doc="steps over which each re-lay is spread (1: at once; "
+                                 "keep it below the steps between re-lays)")
 
     def validate(self):
         materials(self)
@@ -407,11 +410,14 @@ def build(p: Params, numerics=None) -> Simulation:
                  gap_pole=gaps["pole"], gap_equator=gaps["equator"])
     sim.add_callback(rec, every_time=T2 / 40, name="series")
     if p.relay_every > 0:
-        from ..physics.relay import relay_particles
+        from ..physics.relay import relay_particles, start_gradual_relay
 
         def relay(s):
             if s.model.time > 0:
-                relay_particles(s.model, width=p.relay_width)
+                if p.relay_steps > 1:
+                    start_gradual_relay(s.model, p.relay_steps, width=p.relay_width)
+                else:
+                    relay_particles(s.model, width=p.relay_width)
         sim.add_callback(relay, every_time=p.relay_every, name="relay")
     if p.steady_stop:
         sim.stop_when = steady_test

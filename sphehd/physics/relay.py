@@ -38,6 +38,14 @@ E0 = 0.25, t = 10 s; with one row re-laid 0.02-0.04 dx and a spike of 1.8 times 
 flow's), where the flow moves them 4e-4 dx per step: spreading the re-lay over many
 steps as a shift toward the new rows (with the shift's Taylor correction of the
 fields) is the next thing to try.
+
+Spread over ``relay_steps`` steps (:class:`GradualRelay`, the ``ehd_drop`` default 50):
+SD1 at 48 re-laid every 2 s deforms within 0.5 % of the run without re-lays, where the
+re-lay at once reads 13 % less; at 160 (E0 = 0.25, spread over 480 steps) the run passes
+its re-lays. But while a re-lay is being spread the surface velocity is 40-50 % higher
+(SD1 at 80, mu = 10, E0 = 1, 120 steps: u_theta_45 -1.47e-3 during, -1.15e-3 between
+re-lays; the default -1.00e-3): the shift moves the band's particles about as fast as
+the flow does, and the pressure answers the arrangement it changes. Experimental.
 """
 from __future__ import annotations
 
@@ -60,11 +68,26 @@ def _offset_curve(curve, c, offset, samples=_SAMPLES):
     return np.column_stack([c[0] + px + offset * nx, c[1] + py + offset * ny])
 
 
-def _row(q, n, stagger):
-    """``n`` points evenly spaced by arc length along the closed polyline ``q``."""
+def _row(q, old, c):
+    """As many points as ``old`` has rows, evenly spaced by arc length along the closed
+    polyline ``q`` (sampled at polar angles 0..2 pi about ``c``), in the order of the
+    particles ``old`` (m, 2) they replace: the row's phase along the curve is the
+    circular mean of the old particles' (an unstrained row is put back where it was,
+    with its pattern against the unmoved rows beside the band), and each old particle
+    takes the slot nearest to it in their order along the row (so a gradual re-lay,
+    :class:`GradualRelay`, moves every particle a fraction of dx)."""
+    n = len(old)
     seg = np.hypot(*np.diff(q, axis=0).T)
     s = np.concatenate([[0.0], np.cumsum(seg)])
-    target = (np.arange(n) + 0.5 * stagger) / n * s[-1]
+    S = s[-1]
+    th = np.mod(np.arctan2(old[:, 1] - c[1], old[:, 0] - c[0]), 2.0 * np.pi)
+    f = np.interp(th, np.linspace(0.0, 2.0 * np.pi, len(q)), s) / S * n  # in slots
+    phase = np.mod(np.angle(np.exp(2j * np.pi * f).sum()) / (2.0 * np.pi), 1.0)
+    order = np.argsort(f, kind="stable")
+    shift = int(np.round(f[order[0]] - phase))
+    slot = np.empty(n, dtype=np.int64)
+    slot[order] = (np.arange(n) + shift) % n
+    target = (slot + phase) / n * S
     return np.column_stack([np.interp(target, s, q[:, 0]), np.interp(target, s, q[:, 1])])
 
 
@@ -115,8 +138,10 @@ def relay_band(x, phase, dx, width=3, modes=8, side=1):
         total = min(int(round(sum(lengths) / dx)), len(cand))
         idx = cand[np.argsort(np.abs(d[cand]), kind="stable")[:total]]
         counts = _counts(lengths, len(idx), dx)
-        new = np.vstack([_row(q, k, (i % 2)) for i, (q, k) in enumerate(zip(curves, counts))])
-        x_new[idx] = new
+        start = np.concatenate([[0], np.cumsum(counts)])
+        for k, q in enumerate(curves):          # the nearest particles to the first row
+            rows = idx[start[k]:start[k + 1]]
+            x_new[rows] = _row(q, x[rows], c)
         moved[idx] = True
         info[name] = int(len(idx))
     return x_new, moved, info
@@ -148,4 +173,42 @@ def relay_particles(model, width=3, modes=8):
                                    model.kind)[:, 0]
     p.p = pres
     p.x = x_new
+    return info
+
+
+class GradualRelay:
+    """A re-lay spread over ``steps`` steps: the displacement that puts each band particle
+    on its new row (``offset``, (n, dim), NaN for the particles that do not move) is added
+    in ``steps`` equal parts to the shift of the projection step, on top of the flow's
+    own motion, so the fields carried by the particles get the shift's Taylor
+    correction (:mod:`sphehd.physics.shifting`) instead of an interpolation and the
+    arrangement changes by 0.02-0.12 dx / ``steps`` per step instead of at once (see the
+    module docstring). (Pulling the particles toward fixed target points instead
+    anchored the band against the flow: SD1 at 48 deformed 43 % less.) Kept in the
+    model's state, so a checkpoint taken in the middle of one restarts it exactly."""
+
+    def __init__(self, offset, steps, steps_left=None):
+        self.offset = np.asarray(offset, dtype=np.float64)
+        self.steps = max(int(steps), 1)
+        self.steps_left = self.steps if steps_left is None else int(steps_left)
+
+    def shift(self, model, dr):
+        """Adds this step's part to ``dr`` (created if None); returns it."""
+        if self.steps_left <= 0:
+            return dr
+        sel = np.isfinite(self.offset[:, 0])
+        dr = np.zeros_like(model.particles.x) if dr is None else dr.copy()
+        dr[sel] += self.offset[sel] / self.steps
+        self.steps_left -= 1
+        return dr
+
+
+def start_gradual_relay(model, steps, width=3, modes=8):
+    """Computes the band's new rows (:func:`relay_band`) and sets ``model.relay_shift``
+    to move the particles onto them over ``steps`` steps; returns the info dict."""
+    x = model.particles.x
+    x_new, moved, info = relay_band(x, model.particles.phase, model.dx, width, modes)
+    offset = np.full_like(x_new, np.nan)
+    offset[moved] = x_new[moved] - x[moved]
+    model.relay_shift = GradualRelay(offset, steps)
     return info
