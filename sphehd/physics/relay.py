@@ -41,11 +41,13 @@ fields) is the next thing to try.
 
 Spread over ``relay_steps`` steps (:class:`GradualRelay`, the ``ehd_drop`` default 50):
 SD1 at 48 re-laid every 2 s deforms within 0.5 % of the run without re-lays, where the
-re-lay at once reads 13 % less; at 160 (E0 = 0.25, spread over 480 steps) the run passes
-its re-lays. But while a re-lay is being spread the surface velocity is 40-50 % higher
+re-lay at once reads 13 % less (160 not measured with it). But while a re-lay is being
+spread the surface velocity is 40-50 % higher
 (SD1 at 80, mu = 10, E0 = 1, 120 steps: u_theta_45 -1.47e-3 during, -1.15e-3 between
-re-lays; the default -1.00e-3): the shift moves the band's particles about as fast as
-the flow does, and the pressure answers the arrangement it changes. Experimental.
+re-lays; the default -1.00e-3; at E0 = 0.25 -9.8e-5 / -6.0e-5, theory -7.8e-5): the
+shift moves the band's particles about as fast as the flow does, and the pressure
+answers the arrangement it changes. With it D / D_2D is 1.099 at E0 = 1 and 1.034 at
+E0 = 0.25 (80, re-laid every 10 s over 120 steps). Experimental.
 """
 from __future__ import annotations
 
