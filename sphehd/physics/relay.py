@@ -26,28 +26,25 @@ carried fields are interpolated to the new positions by Shepard averages over th
 particles (support 2h), the pressure over the old particles of the row's own phase (it
 jumps across the interface).
 
-Measured (session 13; SD1, mu = 10): at resolution 80 (a = 10 dx), re-laid every 10 s,
-the gaps stay within 0.06 dx of 1 and D / D_2D is 1.07-1.10 at E0 = 1, 0.5 and 0.25
-(without it 0.978 / 0.953 / 0.837: the strained rows' reading falls as E0 falls).
-Experimental: the first steps after a re-lay carry a velocity spike of 7-8 times the
-flow's speed at 80 (in the re-laid rows), 20-26 times at 160, where SPEC 12's blow-up
-test stopped all three (E0 = 0.25, 0.5, 1) at a re-lay (t = 10, 30, 40 s); its cause is
-not found (not the density term of the PPE: without it the spike is 4 times
-the flow's). A re-lay moves the band's particles by 0.02-0.12 dx at once (SD1 at 80,
-E0 = 0.25, t = 10 s; with one row re-laid 0.02-0.04 dx and a spike of 1.8 times the
-flow's), where the flow moves them 4e-4 dx per step: spreading the re-lay over many
-steps as a shift toward the new rows (with the shift's Taylor correction of the
-fields) is the next thing to try.
+Measured (session 13; SD1, mu = 10, resolution 80, a = 10 dx, re-laid every 10 s):
+the gaps stay within 0.06 dx of 1, where without re-lays D / D_2D falls as E0 falls
+(0.978 / 0.953 / 0.837 at E0 = 1 / 0.5 / 0.25: the strained rows' reading).
 
-Spread over ``relay_steps`` steps (:class:`GradualRelay`, the ``ehd_drop`` default 50):
-SD1 at 48 re-laid every 2 s deforms within 0.5 % of the run without re-lays, where the
-re-lay at once reads 13 % less (160 not measured with it). But while a re-lay is being
-spread the surface velocity is 40-50 % higher
-(SD1 at 80, mu = 10, E0 = 1, 120 steps: u_theta_45 -1.47e-3 during, -1.15e-3 between
-re-lays; the default -1.00e-3; at E0 = 0.25 -9.8e-5 / -6.0e-5, theory -7.8e-5): the
-shift moves the band's particles about as fast as the flow does, and the pressure
-answers the arrangement it changes. With it D / D_2D is 1.099 at E0 = 1 and 1.034 at
-E0 = 0.25 (80, re-laid every 10 s over 120 steps). Experimental.
+* At once (``relay_steps = 1``, :func:`relay_particles`): D / D_2D 1.099 / 1.070 / 1.087
+  (before the rows kept their phase along the curve). A re-lay moves the band's
+  particles by 0.02-0.12 dx in one step, where the flow moves them 4e-4 dx per step, and
+  the next steps carry a velocity spike in the re-laid rows (7-8 times the flow's speed
+  at 80, 20-26 times at 160, where SPEC 12's blow-up test stopped E0 = 0.25, 0.5 and 1
+  at a re-lay); the positions alone give it, the interpolated fields do not.
+* Spread over ``relay_steps`` steps (:class:`GradualRelay`, the ``ehd_drop`` default
+  50): SD1 at 48 re-laid every 2 s deforms within 0.5 % of the run without re-lays (at
+  once: 13 % less); at 80 over 120 steps D / D_2D is 1.099 at E0 = 1 and 1.034 at 0.25.
+  But while a re-lay is spread the circulation is 40-60 % stronger (u_theta_45 -1.47e-3
+  during, -1.15e-3 between re-lays at E0 = 1, the default -1.00e-3; -9.8e-5 / -6.0e-5 at
+  0.25, theory -7.8e-5): the shift moves the band about as fast as the flow does, and
+  the pressure answers the arrangement it changes. 160 not measured with it.
+
+Experimental.
 """
 from __future__ import annotations
 
@@ -71,7 +68,7 @@ def _offset_curve(curve, c, offset, samples=_SAMPLES):
 
 
 def _row(q, old, c):
-    """As many points as ``old`` has rows, evenly spaced by arc length along the closed
+    """As many points as ``old`` has particles, evenly spaced by arc length along the closed
     polyline ``q`` (sampled at polar angles 0..2 pi about ``c``), in the order of the
     particles ``old`` (m, 2) they replace: the row's phase along the curve is the
     circular mean of the old particles' (an unstrained row is put back where it was,
