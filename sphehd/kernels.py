@@ -120,6 +120,21 @@ def w(r, h, dim=2, kernel="wendland"):
     return _w_array(kind, np.ascontiguousarray(r.ravel()), float(h), int(dim)).reshape(r.shape)
 
 
+@njit(cache=True)
+def _F_array(kind, r, h, dim):
+    out = np.empty(r.size)
+    for i in range(r.size):
+        out[i] = kernel_F(kind, r[i], h, dim)
+    return out
+
+
+def F(r, h, dim=2, kernel="wendland"):
+    """Vectorised F(r) = (dW/dr) / r for NumPy arrays (the pair factor, finite at r = 0)."""
+    r = np.asarray(r, dtype=np.float64)
+    return _F_array(KERNEL_CODES[kernel], np.ascontiguousarray(r.ravel()), float(h),
+                    int(dim)).reshape(r.shape)
+
+
 def dwdr(r, h, dim=2, kernel="wendland"):
     """Vectorised dW/dr for NumPy arrays (tests, plotting)."""
     kind = KERNEL_CODES[kernel]

@@ -266,10 +266,11 @@ def test_ehd_drop_short_run_deforms_the_right_way():
 def test_ehd_drop_relay_keeps_the_first_rows_and_the_deformation():
     """ehd_drop with ``relay_every`` (physics/relay.py, session 13): SD1 at 48 re-laid
     every 2 s to t = 10 s, each re-lay spread over 20 steps, deforms as without it (last
-    D within 3 %; measured 0.02895 against 0.02907) and keeps its area; the re-lays are
-    counted and the first rows' gaps stay within 0.05 dx of 1 (1.037 / 0.979 at the
-    poles / equator, 1.089 / 0.947 without). At once (relay_steps = 1) it reads 0.0253,
-    13 % less: the instant displacement is what the gradual one avoids."""
+    D within 3 %; measured 0.02962 against 0.02907 with the default 40 relaxation
+    iterations, 0.02895 without them) and keeps its area; the re-lays are counted and
+    the first rows' gaps stay within 0.05 dx of 1 (1.038 / 0.980 at the poles /
+    equator, 1.089 / 0.947 without re-lays). At once (relay_steps = 1) it reads 0.0268,
+    8 % less: the instant displacement is what the gradual one avoids."""
     out = {}
     for every, steps in ((0.0, 1), (2.0, 20), (2.0, 1)):
         res = run_case("ehd_drop", dict(preset="sd1", resolution=48, t_end=10.0,

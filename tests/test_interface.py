@@ -213,7 +213,7 @@ def test_relay_band_restores_the_rows_and_keeps_the_boundary():
     x = c + rel * ((r + move) / r)[:, None]
     g = dg.first_row_gaps(x, ph, dx, axis=1)
     assert abs(g["equator"] - 0.4) < 0.01 and abs(g["pole"] - 1.6) < 0.01, g
-    x_new, moved, info = relay_band(x, ph, dx, width=3)
+    x_new, moved, info = relay_band(x, ph, dx, width=3, relax=0)
     g = dg.first_row_gaps(x_new, ph, dx, axis=1)
     assert abs(g["equator"] - 1) < 0.1 and abs(g["pole"] - 1) < 0.1, g
     assert info["inside"] > 0 and info["outside"] > 0 and moved.sum() == info["inside"] + info["outside"]
@@ -223,7 +223,57 @@ def test_relay_band_restores_the_rows_and_keeps_the_boundary():
     m.particles.x = x
     m.particles.v = np.tile([1.0, -2.0], (len(x), 1))
     m.particles.p = np.where(ph == 1, 3.0, 1.0)
-    relay_particles(m, width=3)
+    relay_particles(m, width=3, relax=0)
     np.testing.assert_allclose(m.particles.x, x_new)
     np.testing.assert_allclose(m.particles.v, np.tile([1.0, -2.0], (len(x), 1)), atol=1e-12)
     np.testing.assert_allclose(m.particles.p, np.where(ph == 1, 3.0, 1.0), atol=1e-12)
+
+
+def test_relay_relax_evens_the_density_around_the_band():
+    """relay_band's Fickian relaxation (session 14, ``relax`` iterations of
+    shifting.fickian_relax on the particles 1 to width + 4 dx from the curve): on the SD1
+    drop at 80, its first rows strained as in the test above, the largest deviation of
+    the kernel sum dx^2 sum_j W_ij from the lattice's within 1-7 dx of the interface falls
+    from 0.20 (the unrelaxed seam of the ring lattice at 4 dx) to below 0.07 (measured
+    0.058 with 40 iterations), while the first rows, the gaps and the boundary's D are
+    those of the unrelaxed re-lay (to 1e-4, 1e-6)."""
+    from types import SimpleNamespace as NS
+    from scipy.spatial import cKDTree
+    from sphehd import diagnostics as dg
+    from sphehd.cases import ehd_drop as ed
+    from sphehd.kernels import w
+    from sphehd.physics.relay import relay_band
+    m = ed.build(resolve(ed.Params, {"preset": "sd1", "resolution": 80})).model
+    x, ph, dx, h = m.particles.x.copy(), m.particles.phase.copy(), m.dx, m.h
+    c = x[ph == 1].mean(axis=0)
+    rel = x - c
+    r = np.hypot(*rel.T)
+    th = np.degrees(np.arctan2(rel[:, 1], rel[:, 0]))
+    eq = (np.abs(th) < 20) | (np.abs(th) > 160)
+    pole = np.abs(np.abs(th) - 90) < 20
+    first = np.abs(np.abs(r - 0.5) - 0.5 * dx) < 0.3 * dx
+    toward = np.where(ph == 1, 1.0, -1.0)
+    move = 0.3 * dx * toward * (first & eq) - 0.3 * dx * toward * (first & pole)
+    x = c + rel * ((r + move) / r)[:, None]
+    lattice_sum = float(w(dx * np.hypot(*np.mgrid[-4:5, -4:5].reshape(2, -1)), h).sum()
+                        * dx * dx)
+
+    def worst(xs):
+        tree = cKDTree(xs)
+        ksum = np.array([w(np.linalg.norm(xs[j] - xs[i], axis=1), h).sum() * dx * dx
+                         for i, j in enumerate(tree.query_ball_point(xs, 2 * h))])
+        d = np.abs(np.hypot(*(xs - c).T) - 0.5) / dx
+        return float(np.abs(ksum[(d >= 1) & (d < 7)] - lattice_sum).max())
+
+    x0, moved0, _ = relay_band(x, ph, dx, width=3, relax=0, h_over_dx=h / dx)
+    x1, moved1, info = relay_band(x, ph, dx, width=3, h_over_dx=h / dx)
+    assert worst(x0) > 0.15 and worst(x1) < 0.07, (worst(x0), worst(x1))
+    assert info["relaxed"] > 0 and moved1.sum() > moved0.sum()
+    near = np.abs(np.hypot(*(x0 - c).T) - 0.5) < dx
+    np.testing.assert_allclose(x1[near], x0[near], atol=1e-12)
+    g0, g1 = (dg.first_row_gaps(xx, ph, dx, axis=1) for xx in (x0, x1))
+    # (the gaps and D are read about the drop's centroid, which the relaxation moves)
+    assert abs(g0["pole"] - g1["pole"]) < 1e-4 and abs(g0["equator"] - g1["equator"]) < 1e-4
+    D0, D1 = (dg.deformation_interface(NS(particles=NS(x=xx, phase=ph, vol=np.full(len(x), dx * dx)),
+                                          dx=dx), axis=1) for xx in (x0, x1))
+    assert abs(D0 - D1) < 1e-6, (D0, D1)

@@ -136,33 +136,13 @@ def ring_lattice(lo, hi, dx, center, r_rings, r_interface=None, r_core=0.0,
 def _relax_seam(x, center, r_out, dx, iterations=40, h_over_dx=1.5):
     """Even out the seam between the rings and the lattice: particles within 2 dx of
     r_out move down the gradient of the kernel sum C_i = dx^2 sum_j W_ij (Fickian
-    shifting, dr = -D grad C with D = 0.1 h^2 per iteration; Lind et al. 2012), the
-    others stay. Used once, when a case builds its particles."""
-    from scipy.spatial import cKDTree
-
-    from ..kernels import dwdr as kernel_dwdr
-    h = h_over_dx * dx
-    rc = 2.0 * h
-    x = x.copy()
+    shifting, dr = -D grad C with D = 0.1 h^2 per iteration; Lind et al. 2012:
+    :func:`sphehd.physics.shifting.fickian_relax`), the others stay. Used once, when a
+    case builds its particles."""
+    from ..physics.shifting import fickian_relax
     rad = np.linalg.norm(x - center, axis=1)
     move = np.flatnonzero(np.abs(rad - r_out) < 2.0 * dx)
-    near = np.flatnonzero(np.abs(rad - r_out) < 2.0 * dx + 2.0 * rc)
-    if move.size == 0:
-        return x
-    loc = np.searchsorted(near, move)
-    for _ in range(iterations):
-        xn = x[near]
-        tree = cKDTree(xn)
-        pairs = tree.query_ball_point(xn[loc], rc)
-        grad = np.zeros((move.size, x.shape[1]))
-        for a, js in enumerate(pairs):
-            d = xn[loc[a]] - xn[js]
-            r = np.linalg.norm(d, axis=1)
-            ok = r > 1e-12
-            grad[a] = np.sum((kernel_dwdr(r[ok], h, x.shape[1]) / r[ok])[:, None] * d[ok],
-                             axis=0) * dx * dx
-        x[move] -= 0.1 * h * h * grad
-    return x
+    return fickian_relax(x, move, dx, iterations, h_over_dx)
 
 
 SLOW_FLOW_SHIFT = {"shift_alpha": 0.2, "void_relax": 0.05, "void_threshold": 0.02}

@@ -134,9 +134,12 @@ class Params:
                                    "boundary every this many seconds (0: never; "
                                    "experimental, physics/relay.py)")
     relay_width: int = param(3, low=1, high=8, doc="rows each side re-laid by relay_every")
-    relay_steps: int = param(50, low=1, high=100000,
-                             doc="steps over which each re-lay is spread (1: at once; "
-                                 "keep it below the steps between re-lays)")
+    relay_steps: int = param(0, low=0, high=100000,
+                             doc="steps over which each re-lay is spread (0: 80 % of the "
+                                 "steps between re-lays at the current dt; 1: at once)")
+    relay_relax: int = param(40, low=0, high=1000,
+                             doc="Fickian iterations evening out the density around each "
+                                 "re-laid band (0: none)")
 
     def validate(self):
         materials(self)
@@ -414,10 +417,16 @@ def build(p: Params, numerics=None) -> Simulation:
 
         def relay(s):
             if s.model.time > 0:
-                if p.relay_steps > 1:
-                    start_gradual_relay(s.model, p.relay_steps, width=p.relay_width)
+                steps = p.relay_steps
+                if steps == 0:
+                    info = s.model.last_info
+                    dt = info.dt if info is not None else s.model.stable_dt()[0]
+                    steps = max(1, int(0.8 * p.relay_every / dt))
+                if steps > 1:
+                    start_gradual_relay(s.model, steps, width=p.relay_width,
+                                        relax=p.relay_relax)
                 else:
-                    relay_particles(s.model, width=p.relay_width)
+                    relay_particles(s.model, width=p.relay_width, relax=p.relay_relax)
         sim.add_callback(relay, every_time=p.relay_every, name="relay")
     if p.steady_stop:
         sim.stop_when = steady_test

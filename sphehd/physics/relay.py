@@ -36,13 +36,24 @@ the gaps stay within 0.06 dx of 1, where without re-lays D / D_2D falls as E0 fa
   the next steps carry a velocity spike in the re-laid rows (7-8 times the flow's speed
   at 80, 20-26 times at 160, where SPEC 12's blow-up test stopped E0 = 0.25, 0.5 and 1
   at a re-lay); the positions alone give it, the interpolated fields do not.
-* Spread over ``relay_steps`` steps (:class:`GradualRelay`, the ``ehd_drop`` default
-  50): SD1 at 48 re-laid every 2 s deforms within 0.5 % of the run without re-lays (at
+* Spread over ``relay_steps`` steps (:class:`GradualRelay`; session 13's ``ehd_drop``
+  default was 50): SD1 at 48 re-laid every 2 s deforms within 0.5 % of the run without re-lays (at
   once: 13 % less); at 80 over 120 steps D / D_2D is 1.099 at E0 = 1 and 1.034 at 0.25.
   But while a re-lay is spread the circulation is 40-60 % stronger (u_theta_45 -1.47e-3
   during, -1.15e-3 between re-lays at E0 = 1, the default -1.00e-3; -9.8e-5 / -6.0e-5 at
   0.25, theory -7.8e-5): the shift moves the band about as fast as the flow does, and
-  the pressure answers the arrangement it changes. 160 not measured with it.
+  the pressure answers the arrangement it changes.
+* Why (session 14): the new rows' last row meets the unmoved particles beyond the band,
+  and there the kernel sum was 7-11 % off the lattice's (SD1 at 80, t = 39 s; at most
+  3 % before the re-lay). The drops' dead-band density term (``void_relax``, beyond
+  2 %) answers that with a divergence source, so the flow pushed against the shift:
+  with ``void_relax = 0`` the surface velocity stayed at -1.17e-3 (but D crept up to
+  1.5 D_2D by 200 s without the term), and masking the term in the band only moved the
+  jump to the end of each re-lay. Now ``relax`` iterations of Fickian shifting even out
+  the density from 1 dx to width + 4 dx on both sides (max deviation 0.11 -> 0.025 on
+  that state): with 40 (the default) u_theta_45 stays within -1.18e-3 to -1.22e-3
+  through re-lays (20: -1.21e-3 to -1.29e-3; theory with the box -1.21e-3 to -1.25e-3).
+  ``relay_steps = 0`` (the default) spreads each re-lay over 80 % of the interval.
 
 Experimental.
 """
@@ -52,6 +63,12 @@ import numpy as np
 
 #: samples of the boundary curve per row when placing particles by arc length
 _SAMPLES = 4001
+
+#: Fickian iterations that even out the number density around a re-laid band (ehd_drop
+#: ``relay_relax``): SD1 at 80 (mu = 10, E0 = 1, every 10 s over 120 steps) kept
+#: u_theta_45 at -1.18e-3 to -1.22e-3 with 40, -1.21e-3 to -1.29e-3 with 20, and
+#: -1.15e-3 to -1.47e-3 without (theory with the box: -1.21e-3 to -1.25e-3)
+RELAX_ITERATIONS = 40
 
 
 def _offset_curve(curve, c, offset, samples=_SAMPLES):
@@ -100,13 +117,19 @@ def _counts(lengths, total, dx):
     return counts
 
 
-def relay_band(x, phase, dx, width=3, modes=8, side=1):
+def relay_band(x, phase, dx, width=3, modes=8, side=1, relax=RELAX_ITERATIONS,
+               h_over_dx=1.5, kernel="wendland"):
     """New positions for the particles of the interface band (see the module docstring).
+
+    ``relax`` iterations of Fickian shifting (:func:`sphehd.physics.shifting.fickian_relax`)
+    then even out the number density of the particles from 1 dx to ``width`` + 4 dx from
+    the curve on either side (the first rows stay on their rows): the band's last rows meet
+    the unmoved particles beyond it, and without it the kernel sum there was 7-11 % off.
 
     Returns (x_new, moved, info): the (n, 2) positions with the band's particles moved,
     the boolean mask of the moved particles, and a dict with the particle counts of the
-    two halves of the band and the number of rows. Raises ValueError if the phase
-    region has too few boundary points for the curve."""
+    two halves of the band, the number of rows, and the number of relaxed particles.
+    Raises ValueError if the phase region has too few boundary points for the curve."""
     from ..diagnostics import interface_points
     from .ghost_fluid import star_curve
     x = np.asarray(x, dtype=np.float64)
@@ -143,10 +166,18 @@ def relay_band(x, phase, dx, width=3, modes=8, side=1):
             x_new[rows] = _row(q, x[rows], c)
         moved[idx] = True
         info[name] = int(len(idx))
+    if relax > 0:
+        from .shifting import fickian_relax
+        rel = x_new - c
+        dn = np.hypot(rel[:, 0], rel[:, 1]) - curve(np.arctan2(rel[:, 1], rel[:, 0]))[0]
+        even = np.nonzero((np.abs(dn) >= dx) & (np.abs(dn) < (width + 4) * dx))[0]
+        x_new = fickian_relax(x_new, even, dx, relax, h_over_dx, kernel)
+        moved[even] = True
+        info["relaxed"] = int(len(even))
     return x_new, moved, info
 
 
-def relay_particles(model, width=3, modes=8):
+def relay_particles(model, width=3, modes=8, relax=RELAX_ITERATIONS):
     """Re-lay the interface band of ``model`` (phase 1 the star-shaped region) in place:
     positions, then v and the carried fields (Shepard over all old particles) and p
     (over the old particles of each moved particle's phase). Returns the info dict of
@@ -154,7 +185,8 @@ def relay_particles(model, width=3, modes=8):
     from ..diagnostics import shepard_points
     p = model.particles
     x_old = p.x.copy()
-    x_new, moved, info = relay_band(x_old, p.phase, model.dx, width, modes)
+    x_new, moved, info = relay_band(x_old, p.phase, model.dx, width, modes, relax=relax,
+                                    **_kernel_args(model))
     xm = x_new[moved]
     p.v = p.v.copy()
     p.v[moved] = shepard_points(x_old, p.v, xm, model.h, model.kind)
@@ -202,11 +234,16 @@ class GradualRelay:
         return dr
 
 
-def start_gradual_relay(model, steps, width=3, modes=8):
+def _kernel_args(model):
+    return {"h_over_dx": model.h / model.dx, "kernel": model.numerics.kernel}
+
+
+def start_gradual_relay(model, steps, width=3, modes=8, relax=RELAX_ITERATIONS):
     """Computes the band's new rows (:func:`relay_band`) and sets ``model.relay_shift``
     to move the particles onto them over ``steps`` steps; returns the info dict."""
     x = model.particles.x
-    x_new, moved, info = relay_band(x, model.particles.phase, model.dx, width, modes)
+    x_new, moved, info = relay_band(x, model.particles.phase, model.dx, width, modes,
+                                    relax=relax, **_kernel_args(model))
     offset = np.full_like(x_new, np.nan)
     offset[moved] = x_new[moved] - x[moved]
     model.relay_shift = GradualRelay(offset, steps)

@@ -29,6 +29,43 @@ def xu_shift(model, ctx, vmax, dt):
     return a * model.dx**2 * vmax * dt * s
 
 
+def fickian_relax(x, move, dx, iterations=40, h_over_dx=1.5, kernel="wendland", beta=0.1):
+    """Positions with the particles ``move`` (indices) moved ``iterations`` times down the
+    gradient of the kernel sum C_i = dx^2 sum_j W_ij over all particles (Fickian shifting,
+    dr = -D grad C with D = ``beta`` h^2 per iteration; Lind et al. 2012, J. Comput. Phys.
+    231); the others stay. Evens out the number density where an arrangement was built
+    or re-laid (the ring-lattice seam of the drop cases, the edges of a re-laid interface
+    band: :mod:`sphehd.physics.relay`). Plain NumPy / SciPy, for a set-up step, not for
+    every time step."""
+    from scipy.spatial import cKDTree
+
+    from ..kernels import F as kernel_F
+    x = np.array(x, dtype=np.float64)
+    move = np.asarray(move, dtype=np.int64)
+    if move.size == 0 or iterations <= 0:
+        return x
+    h = h_over_dx * dx
+    rc = 2.0 * h
+    # the particles that can reach a moved one during the iterations
+    reach = cKDTree(x).query_ball_point(x[move], rc + 0.5 * iterations * beta * h + dx)
+    near = np.unique(np.concatenate([np.asarray(j, dtype=np.int64) for j in reach]
+                                    + [move]))
+    loc = np.searchsorted(near, move)
+    is_moved = np.zeros(near.size, dtype=bool)
+    is_moved[loc] = True
+    for _ in range(iterations):
+        xn = x[near]
+        pairs = cKDTree(xn).query_pairs(rc, output_type="ndarray")
+        i, j = pairs[:, 0], pairs[:, 1]
+        d = xn[i] - xn[j]
+        f = (kernel_F(np.linalg.norm(d, axis=1), h, x.shape[1], kernel) * dx * dx)[:, None] * d
+        grad = np.zeros_like(xn)
+        np.add.at(grad, i, f)
+        np.add.at(grad, j, -f)
+        x[near[is_moved]] -= beta * h * h * grad[is_moved]
+    return x
+
+
 def correct_fields(model, ctx, dr, fields_all):
     """psi_i += dr_i . grad psi_i (corrected gradient) for each (n_all,) array of
     ``fields_all``; returns them. All fields go through one pass over the neighbour list
