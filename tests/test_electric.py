@@ -287,6 +287,23 @@ def test_ehd_drop_relay_keeps_the_first_rows_and_the_deformation():
     assert abs(m["area_drift"]) < 5e-3
 
 
+def test_ehd_drop_relay_steps_default_spreads_over_the_interval():
+    """relay_steps = 0 (the default since session 14) spreads each re-lay over 80 % of
+    the steps between re-lays at the current dt, so it ends before the next one starts
+    (the review of session 13: a fixed count could outlast the interval)."""
+    res = run_case("ehd_drop", dict(preset="sd1", resolution=32, t_end=1.2,
+                                    steady_stop=False, relay_every=1.0), write=False,
+                   quiet=True)
+    assert res["status"] == "ok", res["reason"]
+    model = res["_sim"].model
+    relay = model.relay_shift
+    dt = model.last_info.dt
+    steps_per_interval = 1.0 / dt
+    assert 0.7 * steps_per_interval <= relay.steps <= 0.85 * steps_per_interval, \
+        (relay.steps, steps_per_interval)
+    assert res["metrics"]["relay_count"] == 1
+
+
 @pytest.mark.slow
 def test_ehd_drop_sd5_80_runs_to_300_s():
     # Issue 8 item 5. Measured (session 6, wall_projection "adjoint"): status ok at t =
