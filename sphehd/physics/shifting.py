@@ -59,9 +59,8 @@ def fickian_relax(x, move, dx, iterations=40, h_over_dx=1.5, kernel="wendland", 
         i, j = pairs[:, 0], pairs[:, 1]
         d = xn[i] - xn[j]
         f = (kernel_F(np.linalg.norm(d, axis=1), h, x.shape[1], kernel) * dx * dx)[:, None] * d
-        grad = np.zeros_like(xn)
-        np.add.at(grad, i, f)
-        np.add.at(grad, j, -f)
+        grad = np.stack([np.bincount(i, f[:, k], near.size) - np.bincount(j, f[:, k], near.size)
+                         for k in range(x.shape[1])], axis=1)
         x[near[is_moved]] -= beta * h * h * grad[is_moved]
     return x
 
