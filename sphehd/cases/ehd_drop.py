@@ -52,9 +52,17 @@ with the Stokes values) go to profiles.csv. ``E0 = 0`` with an
 initial deformation ``D0`` (area-preserving ellipse) is the free capillary oscillation. The series D(t),
 D_moments(t), D_interface(t), centroid, u_theta_45(t) and the two gaps go to series.csv.
 
-Numerical override (declared, SPEC 12): ``shift_alpha = 0.2``, ``void_relax = 0.05``
+Numerical override (declared, SPEC 12): ``shift_alpha = 0.2``, ``void_relax = 0.2``
 (``numerics_overrides`` says
 why: slow flow under the capillary time step).
+
+``relay_every`` (experimental, :mod:`sphehd.physics.relay`) re-lays the interface band
+on rows parallel to the fitted boundary every so many seconds, spread over
+``relay_steps`` steps (0: 80 % of the interval) and with the density around the band
+evened by ``relay_relax`` Fickian iterations. It keeps the first rows' gaps near 1 dx
+in the Stokes regime (mu = 10: D / Ca_E within 0-4 % of D_2D at E0 = 0.5 and 0.25 in
+the moments reading, session 14); it cannot keep up with the presets' mu = 1
+circulations (SD4 re-laid every second: D -12 %).
 
 Tolerances (SD1 defaults; the D reference and bound follow the preset: 7 % for SD1-SD3,
 15 % for SD4-SD5 at resolution 240):
