@@ -106,10 +106,11 @@ def F_of_q(kind, q, cf):
 
 
 @njit(cache=True)
-def _w_array(kind, r, h, dim):
+def _kernel_array(kind, r, h, dim, pair_factor):
+    """W (or F with ``pair_factor``) at every r of a flat array."""
     out = np.empty(r.size)
     for i in range(r.size):
-        out[i] = kernel_w(kind, r[i], h, dim)
+        out[i] = kernel_F(kind, r[i], h, dim) if pair_factor else kernel_w(kind, r[i], h, dim)
     return out
 
 
@@ -117,22 +118,15 @@ def w(r, h, dim=2, kernel="wendland"):
     """Vectorised W(r, h) for NumPy arrays (tests, plotting, diagnostics)."""
     kind = KERNEL_CODES[kernel]
     r = np.asarray(r, dtype=np.float64)
-    return _w_array(kind, np.ascontiguousarray(r.ravel()), float(h), int(dim)).reshape(r.shape)
-
-
-@njit(cache=True)
-def _F_array(kind, r, h, dim):
-    out = np.empty(r.size)
-    for i in range(r.size):
-        out[i] = kernel_F(kind, r[i], h, dim)
-    return out
+    return _kernel_array(kind, np.ascontiguousarray(r.ravel()), float(h), int(dim),
+                         False).reshape(r.shape)
 
 
 def F(r, h, dim=2, kernel="wendland"):
     """Vectorised F(r) = (dW/dr) / r for NumPy arrays (the pair factor, finite at r = 0)."""
     r = np.asarray(r, dtype=np.float64)
-    return _F_array(KERNEL_CODES[kernel], np.ascontiguousarray(r.ravel()), float(h),
-                    int(dim)).reshape(r.shape)
+    return _kernel_array(KERNEL_CODES[kernel], np.ascontiguousarray(r.ravel()), float(h),
+                         int(dim), True).reshape(r.shape)
 
 
 def dwdr(r, h, dim=2, kernel="wendland"):

@@ -188,6 +188,22 @@ def test_first_row_gaps_read_the_rows_at_the_poles_and_the_equator():
     assert abs(g["pole"] - 1.3) < 1e-4 and abs(g["equator"] - 0.6) < 1e-4, g
 
 
+def _strain_first_rows(x, ph, dx, R):
+    """The first rows of a drop of radius R (phase 1) moved 0.3 dx toward the interface
+    within 20 degrees of the equator and 0.3 dx away from it within 20 degrees of the
+    poles (gaps 0.4 and 1.6 dx), as a circulation leaves them; returns (x, centroid)."""
+    c = x[ph == 1].mean(axis=0)
+    rel = x - c
+    r = np.hypot(*rel.T)
+    th = np.degrees(np.arctan2(rel[:, 1], rel[:, 0]))
+    eq = (np.abs(th) < 20) | (np.abs(th) > 160)
+    pole = np.abs(np.abs(th) - 90) < 20
+    first = np.abs(np.abs(r - R) - 0.5 * dx) < 0.3 * dx
+    toward = np.where(ph == 1, 1.0, -1.0)            # +: toward the interface
+    move = 0.3 * dx * toward * (first & eq) - 0.3 * dx * toward * (first & pole)
+    return c + rel * ((r + move) / r)[:, None], c
+
+
 def test_relay_band_restores_the_rows_and_keeps_the_boundary():
     """physics.relay (session 13): a ring-lattice drop whose first rows have been pushed
     0.3 dx toward the interface near the equator and 0.3 dx away from it near the poles
@@ -201,16 +217,7 @@ def test_relay_band_restores_the_rows_and_keeps_the_boundary():
     sim = lp.build(resolve(lp.Params, {"resolution": 80, "layout": "rings"}))
     m = sim.model
     x, ph, dx = m.particles.x.copy(), m.particles.phase.copy(), m.dx
-    c = x[ph == 1].mean(axis=0)
-    rel = x - c
-    r = np.hypot(*rel.T)
-    th = np.degrees(np.arctan2(rel[:, 1], rel[:, 0]))
-    eq = (np.abs(th) < 20) | (np.abs(th) > 160)
-    pole = np.abs(np.abs(th) - 90) < 20
-    first = np.abs(r - 0.01) < 0.6 * dx
-    toward = np.where(ph == 1, 1.0, -1.0)            # +: toward the interface
-    move = 0.3 * dx * toward * (first & eq) - 0.3 * dx * toward * (first & pole)
-    x = c + rel * ((r + move) / r)[:, None]
+    x, c = _strain_first_rows(x, ph, dx, 0.01)
     g = dg.first_row_gaps(x, ph, dx, axis=1)
     assert abs(g["equator"] - 0.4) < 0.01 and abs(g["pole"] - 1.6) < 0.01, g
     x_new, moved, info = relay_band(x, ph, dx, width=3, relax=0)
@@ -245,16 +252,7 @@ def test_relay_relax_evens_the_density_around_the_band():
     from sphehd.physics.relay import relay_band
     m = ed.build(resolve(ed.Params, {"preset": "sd1", "resolution": 80})).model
     x, ph, dx, h = m.particles.x.copy(), m.particles.phase.copy(), m.dx, m.h
-    c = x[ph == 1].mean(axis=0)
-    rel = x - c
-    r = np.hypot(*rel.T)
-    th = np.degrees(np.arctan2(rel[:, 1], rel[:, 0]))
-    eq = (np.abs(th) < 20) | (np.abs(th) > 160)
-    pole = np.abs(np.abs(th) - 90) < 20
-    first = np.abs(np.abs(r - 0.5) - 0.5 * dx) < 0.3 * dx
-    toward = np.where(ph == 1, 1.0, -1.0)
-    move = 0.3 * dx * toward * (first & eq) - 0.3 * dx * toward * (first & pole)
-    x = c + rel * ((r + move) / r)[:, None]
+    x, c = _strain_first_rows(x, ph, dx, 0.5)
     lattice_sum = float(w(dx * np.hypot(*np.mgrid[-4:5, -4:5].reshape(2, -1)), h).sum()
                         * dx * dx)
 
