@@ -224,13 +224,16 @@ class GradualRelay:
         self.steps_left = self.steps if steps_left is None else int(steps_left)
 
     def shift(self, model, dr):
-        """Adds this step's part to ``dr`` (created if None); returns it."""
+        """Adds this step's part to ``dr`` (created if None); returns it. After the last
+        part the re-lay takes itself off the model (``model.relay_shift = None``)."""
         if self.steps_left <= 0:
             return dr
         sel = np.isfinite(self.offset[:, 0])
         dr = np.zeros_like(model.particles.x) if dr is None else dr.copy()
         dr[sel] += self.offset[sel] / self.steps
         self.steps_left -= 1
+        if self.steps_left == 0 and getattr(model, "relay_shift", None) is self:
+            model.relay_shift = None      # done: nothing is left on the model
         return dr
 
 
