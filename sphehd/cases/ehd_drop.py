@@ -32,12 +32,16 @@ Metrics: ``D`` (mean over the last T2 of the C = 0.5 contour extents, SPEC 7; si
 > 0 prolate along the field), ``D_moments`` (second moments), ``D_interface`` (the
 same extents of a Fourier curve fitted to the midpoints of the pairs of the drop's and
 the bulk's first rows: the phase boundary itself; session 12, pairs of any gap up to
-3 dx since session 13, :func:`sphehd.diagnostics.deformation_interface`), ``D_2D`` (theory),
-``D_over_D2D``, ``Ca_E``, ``D_rel_error`` against the Basilisk reference of the preset,
+3 dx since session 13, :func:`sphehd.diagnostics.deformation_interface`), ``D_2D`` (theory,
+unbounded fluid), ``D_over_D2D``, ``D_2D_box`` and ``D_over_D2D_box`` (the same
+small-deformation theory in this box, :func:`sphehd.box_theory.drop_in_box_linear`: the
+limit D / Ca_E approaches as E0 falls; 0.990 D_2D for SD1 and 0.764 D_2D for SD4 at
+L/R = 8), ``Ca_E``, ``D_rel_error`` against the Basilisk reference of the preset,
 ``t_steady``, ``centroid_drift`` (/a), ``area_drift``, ``u_theta_45`` (surface tangential
 velocity at 45 degrees from the field: the coefficient c of a least-squares fit
 u_theta = c sin 2 theta over the particles within dx of r = a), ``u_theta_45_theory``
-(= -U of SPEC V4), ``circulation`` ("equator_to_pole" when c < 0),
+(= -U of SPEC V4, unbounded), ``u_theta_45_box`` (Stokes theory in this box: 0.982 of it
+for SD1, 0.871 for SD4), ``circulation`` ("equator_to_pole" when c < 0),
 ``oscillation_period`` (mean time between maxima of D; reference T2), ``t_drift`` and
 ``D_before_drift`` (the mean of D over the last T2 before the centroid first drifts
 half a radius: the R < S drops drift sideways, SPEC V3), ``circulation_inner_ratio``
@@ -77,6 +81,7 @@ import numpy as np
 
 from .. import analytical as an
 from .. import diagnostics as dg
+from ..box_theory import drop_in_box_linear
 from ..boundaries import Box, ScalarBC
 from ..materials import Fluid
 from ..model import FieldBCs, Model
@@ -521,6 +526,11 @@ def reference(p: Params) -> dict:
     out["u_theta_45_box_range"] = [
         out["u_theta_45"] * image**2 * an.circulation_confinement(b / p.R_drop, M)
         for b in (L / 2, L / np.sqrt(2))]
+    # the same small-deformation theory in this box (walls no-slip, electrodes top and
+    # bottom, insulating sides): sphehd.box_theory, exact to 1e-5 (session 15)
+    box = drop_in_box_linear(S, R, M, p.L_over_R)
+    out["D_2D_box"] = box["D_extents"] * ca
+    out["u_theta_45_box"] = box["u_theta_45"] * eps_b * p.E0**2 * p.R_drop / p.mu_b
     if _is_pure_preset(p):
         out["D_basilisk"] = D_BASILISK[p.preset] if p.E0 == 1.0 else None
         out["D_thesis"] = D_THESIS[p.preset] if p.E0 == 1.0 else None
@@ -548,6 +558,8 @@ def measure(sim) -> dict:
            "D_interface": _finite_mean(s["D_interface"][last]) if "D_interface" in s
            else np.nan,
            "D_2D": ref["D_2D"], "D_over_D2D": D / ref["D_2D"] if ref["D_2D"] else np.nan,
+           "D_2D_box": ref["D_2D_box"],
+           "D_over_D2D_box": D / ref["D_2D_box"] if ref["D_2D_box"] else np.nan,
            "Ca_E": ref["Ca_E"], "D_over_Ca_E": D / ref["Ca_E"] if ref["Ca_E"] else np.nan,
            "D_peak": float(s["D"][np.argmax(np.abs(s["D"]))]),
            "D_last_p2p": float(np.ptp(s["D"][last])),
@@ -557,6 +569,7 @@ def measure(sim) -> dict:
            "area_drift": float(s["area_drift"][-1]),
            "u_theta_45": float(np.mean(s["u_theta_45"][last])),
            "u_theta_45_theory": ref["u_theta_45"],
+           "u_theta_45_box": ref["u_theta_45_box"],
            "u_theta_45_over_E0sq": float(np.mean(s["u_theta_45"][last])) / p.E0**2
            if p.E0 > 0 else np.nan,
            "oscillation_period": oscillation_period(s["t"], s["D"]),
