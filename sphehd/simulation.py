@@ -154,11 +154,14 @@ class Simulation:
         return remaining / n, limiter
 
     def _save_state(self):
-        """Copies of the particle arrays and clock, restored if the next step blows up (so
-        the failure checkpoint holds the last good state)."""
+        """Copies of the particle arrays and clock, and the gradual re-lay in progress with
+        its parts left, restored if the next step blows up (so the failure checkpoint holds
+        the last good state)."""
         m = self.model
         p = m.particles
-        return ({k: a.copy() for k, a in p.arrays().items()}, m.time, m.step_count)
+        relay = getattr(m, "relay_shift", None)
+        return ({k: a.copy() for k, a in p.arrays().items()}, m.time, m.step_count,
+                (relay, relay.steps_left if relay is not None else None))
 
     def _check_blowup(self, info, saved):
         vmax = getattr(info, "max_speed", None)
@@ -174,10 +177,13 @@ class Simulation:
                 step, t = m.step_count, m.time
                 i = int(np.argmax((m.particles.v**2).sum(axis=1)))
                 pos = m.particles.x[i].copy()
-                arrays, t0, s0 = saved
+                arrays, t0, s0, (relay, left) = saved
                 m.particles = Particles.from_arrays(arrays)
                 m._props = {}
                 m.time, m.step_count = t0, s0
+                if relay is not None:
+                    relay.steps_left = left
+                m.relay_shift = relay
                 raise SimulationError(
                     f"blow-up: max |v| jumped to {vmax:.3e} m/s, {vmax / ref:.0f} times its "
                     f"median over the last 20 steps ({ref:.3e})", step=step, t=t, index=i,

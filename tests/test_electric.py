@@ -304,6 +304,33 @@ def test_ehd_drop_relay_steps_default_spreads_over_the_interval():
     assert res["metrics"]["relay_count"] == 1
 
 
+def test_blowup_in_the_middle_of_a_relay_keeps_its_parts_left(tmp_path, monkeypatch):
+    """SPEC 12's blow-up guard puts back the step before, and the gradual re-lay's count
+    of parts left with it: the failure checkpoint resumes the re-lay where it was (the
+    review of session 14)."""
+    from sphehd.model import Model
+    step = Model.step
+    snap = {}
+
+    def bad_step(self, dt=None, limiter=None):
+        relay = getattr(self, "relay_shift", None)
+        if relay is not None and relay.steps_left == relay.steps - 3 and not snap:
+            snap.update(x=self.particles.x.copy(), left=relay.steps_left)
+            info = step(self, dt, limiter)
+            info.max_speed *= 1000.0
+            return info
+        return step(self, dt, limiter)
+    monkeypatch.setattr(Model, "step", bad_step)
+    # dt is about 0.25 s at 32: the re-lay at t = 6 s starts past the guard's 20 steps
+    res = run_case("ehd_drop", dict(preset="sd1", resolution=32, t_end=8.0,
+                                    steady_stop=False, relay_every=6.0),
+                   out=tmp_path / "r", quiet=True)
+    assert res["status"] == "failed" and "blow-up" in res["reason"], res["reason"]
+    z = np.load(tmp_path / "r" / "checkpoint.npz")
+    assert np.array_equal(z["p_x"], snap["x"])
+    assert int(z["m_relay_steps_left"]) == snap["left"]
+
+
 @pytest.mark.slow
 def test_ehd_drop_sd5_80_runs_to_300_s():
     # Issue 8 item 5. Measured (session 6, wall_projection "adjoint"): status ok at t =
