@@ -131,16 +131,34 @@ def drop_in_box_linear(S, R, M=1.0, L_over_a=8.0, n_modes=24, m_wall=200, n_thet
     ns = 2 * np.arange(1, n_modes + 1)                 # even modes 2, 4, ...
     ft_n = np.array([2.0 / n_theta * np.sum(ft * np.sin(n * theta)) for n in ns])
     fn_n = np.array([2.0 / n_theta * np.sum(fn * np.cos(n * theta)) for n in ns])
-    wall = None
-    if np.isfinite(h):
-        s = _wall_points(h, m_wall)
-        wall = np.concatenate([np.stack([np.full_like(s, h), s], 1),
-                               np.stack([s, np.full_like(s, h)], 1)])
+    wall = _square_wall(h, m_wall) if np.isfinite(h) else None
     delta, u45, u_modes, wall_residual = _stokes(ns, ft_n, fn_n, M, h, wall)
     return {"D_moments": float(delta[0]), "D_extents": float(np.sum(delta[(ns % 4) == 2])),
             "u_theta_45": float(u45), "u_theta_2": float(u_modes[0]), "delta": delta,
             "f_n2": float(fn_n[0]),
             "f_t2": float(ft_n[0]), "wall_residual": float(wall_residual)}
+
+
+def _square_wall(h, m_wall):
+    s = _wall_points(h, m_wall)
+    return np.concatenate([np.stack([np.full_like(s, h), s], 1),
+                           np.stack([s, np.full_like(s, h)], 1)])
+
+
+def imposed_traction_circulation(M=1.0, L_over_a=8.0, n_modes=24, m_wall=200):
+    """Surface velocity (its sin 2 theta mode) of the Stokes flow that a tangential
+    traction T sin 2 theta on the circle drives in the square no-slip box, over its
+    unbounded value T a / (4 mu_b (1 + M)) (steps 3-4 of the module docstring without the
+    field): the box's effect on the flow alone. 0.9506 for M = 1, L/a = 8."""
+    h = 0.5 * float(L_over_a)
+    if not h > 1.0:
+        raise ValueError(f"imposed_traction_circulation: L_over_a = {L_over_a!r} must be > 2")
+    ns = 2 * np.arange(1, n_modes + 1)
+    ft = np.zeros(n_modes)
+    ft[0] = 1.0
+    _, _, u_box, _ = _stokes(ns, ft, np.zeros(n_modes), float(M), h, _square_wall(h, m_wall))
+    _, _, u_free, _ = _stokes(ns, ft, np.zeros(n_modes), float(M), np.inf, None)
+    return float(u_box[0] / u_free[0])
 
 
 def _stokes(ns, ft_n, fn_n, M, h, wall):

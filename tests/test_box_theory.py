@@ -100,3 +100,12 @@ def test_ehd_drop_reports_the_box_limit():
     # SD1's box effect is 1 %: the walls and electrodes at 4 a matter for R << 1
     ref = ehd_drop.reference(ehd_drop.Params(preset="sd1", E0=0.25))
     assert ref["D_2D_box"] / ref["D_2D"] == pytest.approx(0.990, abs=0.002)
+
+
+def test_imposed_traction_circulation_in_the_box():
+    # the flow alone: no field images, so only the walls lower it
+    assert bt.imposed_traction_circulation(1.0, 8.0) == pytest.approx(0.9506, abs=2e-4)
+    assert bt.imposed_traction_circulation(1.0, 400.0) == pytest.approx(1.0, abs=1e-4)
+    # between the concentric circles of radius L/2 and L/sqrt(2)
+    assert an.circulation_confinement(4.0) < bt.imposed_traction_circulation(1.0, 8.0) \
+        < an.circulation_confinement(4.0 * np.sqrt(2))

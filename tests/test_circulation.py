@@ -64,8 +64,8 @@ def test_one_sided_field_gradient_restores_the_sd4_circulation():
     force over +/- 2.5 dx and leaves the interior circulation at 0.62 of Stokes
     (measured); the one-sided gradient (numerics.electric_gradient = "phase") keeps the
     force within +/- 1.5 dx: 0.894 measured ("phase_normal", one-sided in the normal
-    component only: 0.893), against 0.86-0.89 that the L = 8a box and the field's image
-    leave."""
+    component only: 0.893), against 0.871 of the Stokes theory in the L = 8a box with
+    the field's images (box_theory; +2.6 %)."""
     from sphehd.runner import run_case
     kw = dict(preset="sd4", E0=0.25, resolution=48, mu_d=10.0, mu_b=10.0, t_end=100.0,
               steady_stop=False)
@@ -107,9 +107,11 @@ def test_flow_solver_answers_an_imposed_tangential_stress_with_the_stokes_circul
         monkeypatch):
     """The flow half of SPEC V4: SD4's drop (a = 6 dx, mu = 10, L = 8a) driven by the
     sharp tangential stress as a force circulates at 0.952 of the unbounded Stokes value
-    inside (measured), against 0.94-0.97 that the no-slip box leaves; so a circulation
-    shortfall with the field comes from the electric force's shape, not from the
-    projection or the viscous term."""
+    inside (measured), against 0.9506 of the Stokes flow in the no-slip box
+    (box_theory.imposed_traction_circulation): +0.15 %. So a circulation shortfall with
+    the field comes from the electric force's shape, not from the projection or the
+    viscous term."""
+    from sphehd.box_theory import imposed_traction_circulation
     from sphehd.physics.electric import ElectricField
     from sphehd.runner import run_case
     build = ehd_drop.build
@@ -128,4 +130,6 @@ def test_flow_solver_answers_an_imposed_tangential_stress_with_the_stokes_circul
                                   mu_b=10.0, t_end=100.0, steady_stop=False),
                  write=False, quiet=True)["metrics"]
     assert abs(m["tangential_stress_ratio"] - 1.0) < 0.04
-    assert 0.92 < m["circulation_inner_ratio"] < 1.0
+    box = imposed_traction_circulation(1.0, 8.0)
+    assert abs(m["circulation_inner_ratio"] / box - 1.0) < 0.02, \
+        (m["circulation_inner_ratio"], box)

@@ -64,9 +64,9 @@ why: slow flow under the capillary time step).
 on rows parallel to the fitted boundary every so many seconds, spread over
 ``relay_steps`` steps (0: 80 % of the interval) and with the density around the band
 evened by ``relay_relax`` Fickian iterations. It keeps the first rows' gaps near 1 dx
-in the Stokes regime (mu = 10: D / Ca_E within 0-4 % of D_2D at E0 = 0.5 and 0.25 in
-the moments reading, session 14); it cannot keep up with the presets' mu = 1
-circulations (SD4 re-laid every second: D -12 %).
+in the Stokes regime (mu = 10, resolution 160, E0 = 0.25: D / D_2D_box 0.966 / 1.011 for
+SD1 and 0.993 / 1.027 for SD4, contour / moments, sessions 14-15); it cannot keep up
+with the presets' mu = 1 circulations (SD4 re-laid every second: D -12 %).
 
 Tolerances (SD1 defaults; the D reference and bound follow the preset: 7 % for SD1-SD3,
 15 % for SD4-SD5 at resolution 240):
@@ -298,7 +298,10 @@ def _profile_metrics(sim, ref) -> dict:
     """SPEC V4's profiles of the final state about the drop's centroid (``profiles.csv``)
     and ``circulation_inner_ratio``: the least-squares factor c of v_r(theta = 0) ~ c
     v_r,Stokes over the drop's interior r < a - 2h, away from the smeared interface, so a
-    measure of the circulation's strength that the interface width does not lower."""
+    measure of the circulation's strength that the interface width does not lower;
+    ``circulation_inner_ratio_box`` and ``tangential_stress_ratio_box``: the same against
+    the Stokes theory in this box (:mod:`sphehd.box_theory`; the interior flow's n = 2
+    mode has the unbounded radial shape, so only the amplitude changes)."""
     p = sim.params
     m = sim.model
     U = -ref["u_theta_45"]
@@ -308,12 +311,16 @@ def _profile_metrics(sim, ref) -> dict:
     pr = circulation_profiles(m.particles.x, m.particles.v, center, p.R_drop, m.h, U)
     sim.tables = {"profiles.csv": pr}
     out = {"circulation_inner_ratio": circulation_inner_ratio(pr, m.h, p.R_drop)}
+    out["circulation_inner_ratio_box"] = out["circulation_inner_ratio"] \
+        / ref["box_circulation_factor"]
     f_e = m.particles.fields.get("f_e")
     if f_e is not None:
         eps_d, cond_d, eps_b, cond_b, _, _ = materials(p)
         out["tangential_stress_ratio"] = tangential_stress_ratio(
             m.particles.x, f_e, m.particles.vol, center, p.R_drop,
             eps_b, p.E0, eps_d / eps_b, cond_d / cond_b)
+        out["tangential_stress_ratio_box"] = out["tangential_stress_ratio"] \
+            / ref["box_tangential_stress_factor"]
     return out
 
 
@@ -531,6 +538,11 @@ def reference(p: Params) -> dict:
     box = drop_in_box_linear(S, R, M, p.L_over_R)
     out["D_2D_box"] = box["D_extents"] * ca
     out["u_theta_45_box"] = box["u_theta_45"] * eps_b * p.E0**2 * p.R_drop / p.mu_b
+    # the box's circulation and tangential electric stress over their unbounded values
+    T = 2.0 * (S - R) / (1.0 + R) ** 2
+    out["box_circulation_factor"] = out["u_theta_45_box"] / out["u_theta_45"] \
+        if out["u_theta_45"] else np.nan
+    out["box_tangential_stress_factor"] = box["f_t2"] / T if T else np.nan
     if _is_pure_preset(p):
         out["D_basilisk"] = D_BASILISK[p.preset] if p.E0 == 1.0 else None
         out["D_thesis"] = D_THESIS[p.preset] if p.E0 == 1.0 else None
