@@ -133,3 +133,19 @@ def test_flow_solver_answers_an_imposed_tangential_stress_with_the_stokes_circul
     box = imposed_traction_circulation(1.0, 8.0)
     assert abs(m["circulation_inner_ratio"] / box - 1.0) < 0.02, \
         (m["circulation_inner_ratio"], box)
+
+
+def test_relaxed_ring_seam_removes_the_t0_electric_force_overdrive():
+    """The electric force's tangential moment at t = 0 against the Stokes-box theory
+    (box_theory): with the default rings out to R + 4 dx, the void annulus at their seam
+    with the lattice carries a spurious force 2-4 dx outside the interface (SD1 at 80:
+    1.295 of the theory, measured); with rings only near the interface and relaxed seams
+    it is 1.013 (SD1 at 80, measured; 0.997 at 160, SD4 1.048 / 1.027)."""
+    from sphehd.runner import run_case
+    kw = dict(preset="sd1", resolution=80, E0=0.25, mu_d=10.0, mu_b=10.0, t_end=0.02,
+              steady_stop=False)
+    rings = run_case("ehd_drop", kw, write=False, quiet=True)["metrics"]
+    relaxed = run_case("ehd_drop", {**kw, "layout": "rings_relaxed"}, write=False,
+                       quiet=True)["metrics"]
+    assert rings["tangential_stress_ratio_box"] > 1.2
+    assert abs(relaxed["tangential_stress_ratio_box"] - 1.0) < 0.03

@@ -142,6 +142,10 @@ class Params:
     pressure_bc: str = param("mean_zero", choices=("mean_zero", "dirichlet_top"),
                              doc="pressure condition")
     mode: str = param("leaky", choices=("leaky", "perfect"), doc="dielectric model")
+    layout: str = param("rings", choices=("rings", "rings_relaxed"),
+                        doc="initial particles: rings around the drop out to R + 4 dx, "
+                            "or rings only within 4 dx of the interface with relaxed "
+                            "seams (removes SD1's t = 0 electric-force overdrive; session 15)")
     relay_every: float = param(0.0, unit="s", low=0.0,
                                doc="re-lay the interface band on rows parallel to the "
                                    "boundary every this many seconds (0: never; "
@@ -397,7 +401,8 @@ def build(p: Params, numerics=None) -> Simulation:
     def ellipse(x):
         rel = x - c
         return (rel[:, 0] * k / p.R_drop) ** 2 + (rel[:, 1] / (k * p.R_drop)) ** 2 < 1.0
-    parts = drop_particles((0.0, 0.0), (L, L), dx, c, p.R_drop, inside=ellipse)
+    parts = drop_particles((0.0, 0.0), (L, L), dx, c, p.R_drop, inside=ellipse,
+                           relaxed=p.layout == "rings_relaxed")
     box = Box((0.0, 0.0), (L, L))
     pres = {"y+": ScalarBC("dirichlet", 0.0)} if p.pressure_bc == "dirichlet_top" else {}
     fluids = [Fluid(rho=p.rho_b, mu=p.mu_b, eps=eps_b, cond=cond_b),
