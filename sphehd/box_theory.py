@@ -42,13 +42,13 @@ import numpy as np
 
 
 def _wall_points(h, m):
-    """Collocation points on the quarter boundary x = h (0 <= y <= h) and y = h
-    (0 <= x <= h), clustered towards the corner and the axes (Chebyshev)."""
-    s = 0.5 * h * (1.0 - np.cos(np.pi * (np.arange(m) + 0.5) / m))
-    return s
+    """The coordinate along each wall of the ``m`` collocation points on the quarter
+    boundary x = h (0 <= y <= h) and y = h (0 <= x <= h), clustered towards the corner and
+    the axes (Chebyshev)."""
+    return 0.5 * h * (1.0 - np.cos(np.pi * (np.arange(m) + 0.5) / m))
 
 
-def _potential(S, R, h, n_modes, m_wall):
+def _potential(R, h, n_modes, m_wall):
     """Coefficients A_n (odd n = 1, 3, ...) of the outer potential; see the module doc."""
     beta = (1.0 - R) / (1.0 + R)
     ns = 2 * np.arange(n_modes) + 1
@@ -79,9 +79,9 @@ def _potential(S, R, h, n_modes, m_wall):
     return ns, coef, beta, h
 
 
-def _interface_field(S, R, h, n_modes, m_wall, theta):
+def _interface_field(R, h, n_modes, m_wall, theta):
     """(E_r outside, E_r inside, E_theta) at r = 1 on the grid ``theta``."""
-    ns, A, beta, hs = _potential(S, R, h, n_modes, m_wall)
+    ns, A, beta, hs = _potential(R, h, n_modes, m_wall)
     Erb = np.zeros_like(theta)
     Erd = np.zeros_like(theta)
     Et = np.zeros_like(theta)
@@ -111,9 +111,9 @@ def drop_in_box_linear(S, R, M=1.0, L_over_a=8.0, n_modes=24, m_wall=200, n_thet
     ``u_theta_45`` (surface velocity at theta = 45 degrees over eps_b E0^2 a / mu_b; SPEC V4's
     -U unbounded), ``u_theta_2`` (its sin 2 theta mode: what ehd_drop's ``u_theta_45`` fit
     reads), ``delta`` (shape modes n = 2, 4, ... over Ca_E), ``f_n2`` / ``f_t2`` (the
-    cos 2 theta / sin 2 theta moments of the electric traction over eps_b E0^2) and
-    ``wall_residual`` (largest |v| on the walls over the largest |v| at the interface; the
-    fit's quality)."""
+    cos 2 theta / sin 2 theta moments of the electric traction over eps_b E0^2, the
+    tangential one positive toward increasing theta) and ``wall_residual`` (the largest |v|
+    on the walls over the sum of the surface modes' |v_theta|: the fit's quality)."""
     S, R, M = float(S), float(R), float(M)
     for name, v in (("S", S), ("R", R), ("M", M)):
         if not (np.isfinite(v) and v > 0):
@@ -124,7 +124,7 @@ def drop_in_box_linear(S, R, M=1.0, L_over_a=8.0, n_modes=24, m_wall=200, n_thet
                          "(the drop inside the box)")
     h = 0.5 * L_over_a
     theta = 2 * np.pi * np.arange(n_theta) / n_theta
-    Erb, Erd, Et = _interface_field(S, R, h, n_modes, m_wall, theta)
+    Erb, Erd, Et = _interface_field(R, h, n_modes, m_wall, theta)
     fn = 0.5 * (Erb**2 - Et**2) - 0.5 * S * (Erd**2 - Et**2)
     ft = Et * (Erb - S * Erd)
 
@@ -135,8 +135,8 @@ def drop_in_box_linear(S, R, M=1.0, L_over_a=8.0, n_modes=24, m_wall=200, n_thet
     delta, u45, u_modes, wall_residual = _stokes(ns, ft_n, fn_n, M, h, wall)
     return {"D_moments": float(delta[0]), "D_extents": float(np.sum(delta[(ns % 4) == 2])),
             "u_theta_45": float(u45), "u_theta_2": float(u_modes[0]), "delta": delta,
-            "f_n2": float(fn_n[0]),
-            "f_t2": float(ft_n[0]), "wall_residual": float(wall_residual)}
+            "f_n2": float(fn_n[0]), "f_t2": float(ft_n[0]),
+            "wall_residual": float(wall_residual)}
 
 
 def _square_wall(h, m_wall):

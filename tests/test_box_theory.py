@@ -20,7 +20,7 @@ def test_unbounded_limit_is_feng_and_spec_v4(S, R, M):
 def test_box_field_at_the_centre_matches_the_first_image_correction(R):
     # the first-image formula is good to about 0.1 % at L/a = 16, better beyond
     for L, tol in ((16.0, 3e-4), (64.0, 1e-5)):   # measured 1.2e-4, 5e-7 (R = 0.05)
-        ns, A, beta, h = bt._potential(0.5, R, L / 2, 24, 200)
+        ns, A, beta, h = bt._potential(R, L / 2, 24, 200)
         E_centre = -A[0] * (1 + beta) / h
         assert E_centre == pytest.approx(an.inclusion_interior_field_box(1.0, R, 1.0, L),
                                          rel=tol)
