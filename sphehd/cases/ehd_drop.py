@@ -328,6 +328,12 @@ def _profile_metrics(sim, ref) -> dict:
     return out
 
 
+def sharp_tangential_stress(eps_b, E0, S, R) -> float:
+    """T = 2 eps_b E0^2 (S - R) / (1 + R)^2: the amplitude of the surface stress
+    q_s E_theta = T sin 2 theta on a circular drop in an unbounded uniform field."""
+    return 2.0 * eps_b * E0**2 * (S - R) / (1.0 + R) ** 2
+
+
 def tangential_stress_ratio(x, f_e, vol, center, a, eps_b, E0, S, R) -> float:
     """The sin 2 theta moment of the electric force density's tangential part,
     sum_i V_i f_theta,i sin 2 theta_i / (pi a), over its 2D leaky-dielectric value
@@ -339,7 +345,7 @@ def tangential_stress_ratio(x, f_e, vol, center, a, eps_b, E0, S, R) -> float:
     r = np.asarray(x, float) - np.asarray(center, float)
     th = np.arctan2(r[:, 0], r[:, 1])
     f_t = f_e[:, 0] * np.cos(th) - f_e[:, 1] * np.sin(th)
-    T = 2.0 * eps_b * E0**2 * (S - R) / (1.0 + R) ** 2
+    T = sharp_tangential_stress(eps_b, E0, S, R)
     if T == 0.0:
         return float("nan")
     return float(np.sum(vol * f_t * np.sin(2.0 * th)) / (np.pi * a) / T)
@@ -544,7 +550,7 @@ def reference(p: Params) -> dict:
     out["D_2D_box"] = box["D_extents"] * ca
     out["u_theta_45_box"] = box["u_theta_45"] * eps_b * p.E0**2 * p.R_drop / p.mu_b
     # the box's circulation and tangential electric stress over their unbounded values
-    T = 2.0 * (S - R) / (1.0 + R) ** 2
+    T = sharp_tangential_stress(1.0, 1.0, S, R)
     out["box_circulation_factor"] = out["u_theta_45_box"] / out["u_theta_45"] \
         if out["u_theta_45"] else np.nan
     out["box_tangential_stress_factor"] = box["f_t2"] / T if T else np.nan
