@@ -219,7 +219,6 @@ def _stokes(ns, ft_n, fn_n, M, h, wall):
 
     delta = np.zeros(nm)
     u45 = 0.0
-    vsum = 0.0
     u_modes = np.zeros(nm)
     for i, n in enumerate(ns):
         rad = [_radial(n, k, sc) for k, sc in terms(n)]
@@ -227,9 +226,9 @@ def _stokes(ns, ft_n, fn_n, M, h, wall):
         f1_in = sum(cc[q] * rad[q][1] for q in range(2))
         u45 += -f1_in * np.sin(n * np.pi / 4)
         u_modes[i] = -f1_in
-        vsum += abs(f1_in)
         # sigma_rr = -p + 2 mu n (f'/r - f/r^2) cos n th, at r = 1 where f = 0
         s_in = sum(cc[q] * (-M * rad[q][3] + 2 * M * n * rad[q][1]) for q in range(2))
         s_out = sum(cc[q] * (-rad[q][3] + 2 * n * rad[q][1]) for q in range(2, 6))
         delta[i] = (s_out - s_in + fn_n[i]) / (n * n - 1.0)
+    vsum = np.abs(u_modes).sum()
     return delta, u45, u_modes, (wall_v / vsum if vsum > 0 else 0.0)
