@@ -7,9 +7,10 @@
     sphehd bench [--sizes N,N,...] [--steps N] [--json FILE]
     sphehd sweep CASE --grid KEY=v1,v2 [--grid ...] [--set KEY=VALUE] [--jobs N] [--out DIR]
     sphehd plot RUN_DIR [--field NAME] [--animate] [--out FILE]
-    sphehd validate [--quick] [--cases a,b,...] [--out DIR]
+    sphehd validate [--quick | --standard | --full] [--cases a,b,...] [--out DIR]
 
-Exit status: 0 ok, 1 run failed (status "failed" in metrics.json), 2 invalid input,
+Exit status: 0 ok, 1 run failed (status "failed" in metrics.json) or a validation check
+judged at the run's parameters failed (validate: any judged check failed), 2 invalid input,
 130 interrupted by Ctrl-C or SIGTERM (a checkpoint is written; ``sphehd resume``
 continues).
 """
@@ -32,9 +33,10 @@ def _parse_sets(items):
 
 
 def _code(res):
+    from .runner import failed_checks
     if res.get("interrupted"):
         return 130
-    return 0 if res["status"] == "ok" else 1
+    return 0 if res["status"] == "ok" and not failed_checks(res) else 1
 
 
 def main(argv=None):
@@ -100,10 +102,22 @@ def main(argv=None):
     pl.add_argument("--animate", action="store_true",
                     help="animate the snapshots (run with --snapshot-every/--snapshot-dt)")
     pl.add_argument("--out", default=None)
-    va = sub.add_parser("validate", help="run the validation cases, write report.md/html")
-    va.add_argument("--quick", action="store_true", help="the CI sizes (minutes)")
-    va.add_argument("--cases", default=None, help="comma-separated subset")
-    va.add_argument("--out", default="runs/validate")
+    va = sub.add_parser("validate", help="the validation gate: run a tier, judge it, "
+                                         "write report.md/html (exit 1 if a check fails)")
+    tier = va.add_mutually_exclusive_group()
+    tier.add_argument("--quick", dest="tier", action="store_const", const="quick",
+                      help="the CI sizes, minutes (the default)")
+    tier.add_argument("--standard", dest="tier", action="store_const", const="standard",
+                      help="every SPEC row at a moderate resolution, <= 45 min on 2 cores")
+    tier.add_argument("--full", dest="tier", action="store_const", const="full",
+                      help="every bound at its stated resolution, hours; resumes")
+    va.add_argument("--cases", default=None, help="comma-separated subset of case names")
+    va.add_argument("--out", default=None, help="report folder (default runs/validate-TIER)")
+    va.add_argument("--no-resume", action="store_true",
+                    help="with --full: run again even where a run folder is complete")
+    va.add_argument("--record-regression", action="store_true",
+                    help="measure the tier's regression values and noise (perturbed runs) "
+                         "and write them to sphehd/data/regression.json")
     args = ap.parse_args(argv)
     try:
         if args.cmd == "list":
@@ -186,22 +200,28 @@ def main(argv=None):
         if args.cmd == "plot":
             return _plot(args)
         if args.cmd == "validate":
-            from .validate import PLAN, run_validation
+            from . import validate as va_mod
+            tier_name = args.tier or "quick"
             cases = None
             if args.cases:
                 cases = [c.strip() for c in args.cases.split(",")]
-                known = [p[0] for p in PLAN]
+                known = sorted({r.case for r in va_mod.TIERS[tier_name]})
                 for c in cases:
                     if c not in known:
                         from .params import unknown_key
                         raise unknown_key(c, known, what="validation case")
-            rows = run_validation(args.out, quick=args.quick, cases=cases)
-            n_fail = sum(not c["passed"] for r in rows for c in r["checks"])
-            bad = [r["case"] for r in rows if r["status"] != "ok"]
-            print(f"validate: {len(rows)} cases, {n_fail} failed checks"
+            out = args.out or f"runs/validate-{tier_name}"
+            if args.record_regression:
+                va_mod.record_regression(tier_name, out, cases=cases)
+                return 0
+            rows, _ = va_mod.run_validation(out, tier=tier_name, cases=cases,
+                                            resume=False if args.no_resume else None)
+            counts, bad = va_mod.verdicts(rows)
+            print(f"validate --{tier_name}: {len(rows)} runs, {counts['PASS']} checks pass, "
+                  f"{counts['FAIL']} fail, {counts['NOT JUDGED']} not judged"
                   + (f", failed runs: {', '.join(bad)}" if bad else "")
-                  + f"; report in {args.out}/report.html and report.md")
-            return 0 if not bad else 1
+                  + f"; report in {out}/report.html and report.md")
+            return 1 if counts["FAIL"] or bad else 0
     except ConfigError as e:
         print(f"sphehd: error: {e}", file=sys.stderr)
         return 2

@@ -81,13 +81,15 @@ def clear_outputs(out):
 
 
 def run_case(case, overrides=None, out=None, overwrite=False, quiet=False, write=True,
-             checkpoint_every=0, snapshot_every=0, snapshot_dt=0.0, vtk=True, log_every=10):
+             checkpoint_every=0, snapshot_every=0, snapshot_dt=0.0, vtk=True, log_every=10,
+             setup=None):
     """Run ``case`` with ``overrides``; return the metrics.json dict.
 
     Raises ConfigError for invalid input before anything is compiled or stepped.
     ``checkpoint_every`` N writes ``checkpoint.npz`` every N steps; ``snapshot_every`` N
     steps or ``snapshot_dt`` simulated seconds write snapshots (npz, and VTK unless
-    ``vtk=False``).
+    ``vtk=False``). ``setup(sim)``, when given, is applied to the built simulation before
+    it runs (``sphehd validate`` perturbs the positions with it to measure noise).
     """
     mod = get_case(case)
     params, numerics = split_overrides(mod, dict(overrides or {}))
@@ -100,6 +102,8 @@ def run_case(case, overrides=None, out=None, overwrite=False, quiet=False, write
     outdir = prepare_out(case, out, overwrite) if write else None
     t0 = time.perf_counter()
     sim = mod.build(params, numerics=numerics)
+    if setup is not None:
+        setup(sim)
     meta = {"case": case, "params": as_dict(params), "numerics": as_dict(numerics),
             "checkpoint_every": checkpoint_every, "snapshot_every": snapshot_every,
             "snapshot_dt": snapshot_dt, "vtk": vtk, "log_every": log_every}
@@ -290,12 +294,8 @@ def _finish(mod, case, sim, params, numerics, outdir, meta, t0, quiet, write):
         timings = ", ".join(f"{k} {v:.2f}" for k, v in sim.model.timings.items())
         log.info("stage seconds: %s", timings)
     ref = mod.reference(params)
-    checks = []
-    for tol in case_tolerances(mod, params):
-        val = metrics.get(tol.metric)
-        checks.append({**tol.as_dict(), "value": val,
-                       "error": tol.error(val) if val is not None else None,
-                       "passed": bool(tol.passed(val)) if val is not None else False})
+    checks = [tol.check(metrics.get(tol.metric), params)
+              for tol in case_tolerances(mod, params)]
     steady = metrics.pop("steady", None)
     model = sim.model
     result = {
@@ -322,6 +322,11 @@ def _finish(mod, case, sim, params, numerics, outdir, meta, t0, quiet, write):
     return result
 
 
+def failed_checks(result) -> list:
+    """The judged checks of a run's result that fail."""
+    return [c for c in result["tolerances"] if c["verdict"] == "FAIL"]
+
+
 def summary(result) -> str:
     lines = [f"{result['case']}: status {result['status']}"
              + (f" ({result['reason']})" if result["reason"] else ""),
@@ -332,7 +337,7 @@ def summary(result) -> str:
         vs = "n/a" if val is None else (f"{val:.6g}" if isinstance(val, (int, float))
                                         else str(val))
         err = "" if c["error"] is None else f" (error {c['error']:.3g})"
-        mark = "PASS" if c["passed"] else "FAIL"
+        mark = c["verdict"] + (f" ({c['why']})" if c["why"] else "")
         kind, b = c["kind"], c["bound"]
         if kind == "relative":
             tol = f"rel. tol {b:g}"
@@ -352,6 +357,10 @@ def summary(result) -> str:
         lines.append(f"  {k:<22} {v:>12.6g}" if isinstance(v, float) else f"  {k:<22} {v}")
     if result["steady"] is not None:
         lines.append(f"  steady: {result['steady']}")
+    counts = {v: sum(c["verdict"] == v for c in result["tolerances"])
+              for v in ("PASS", "FAIL", "NOT JUDGED")}
+    lines.append(f"  checks: {counts['PASS']} pass, {counts['FAIL']} fail, "
+                 f"{counts['NOT JUDGED']} not judged at these parameters")
     if result.get("out"):
         lines.append(f"  outputs in {result['out']}")
     return "\n".join(lines)

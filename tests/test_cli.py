@@ -49,7 +49,10 @@ def test_run_writes_metrics_json(tmp_path):
                 "sim_time", "wall_s", "status", "tolerances", "numerics"):
         assert key in m
     assert m["params"]["resolution"] == 12 and m["status"] == "ok"
-    assert "p_l2_error" in m["metrics"] and ("PASS" in r.stdout or "FAIL" in r.stdout)
+    assert "p_l2_error" in m["metrics"]
+    # the bound is stated at resolution 40: at 12 it is shown, not judged
+    assert m["tolerances"][0]["verdict"] == "NOT JUDGED" and "NOT JUDGED" in r.stdout
+    assert "checks: 0 pass, 0 fail, 1 not judged" in r.stdout
     assert (out / "series.csv").read_text().splitlines()[0].startswith("t,")
     # an existing non-empty folder is refused without --overwrite
     r2 = cli("run", "hydrostatic", "--set", "resolution=12", "--out", str(out))
@@ -88,19 +91,82 @@ def test_example_case_files_are_valid():
         resolve(get_case(case).Params, params)
 
 
-def test_validate_quick_writes_the_report(tmp_path):
-    """`sphehd validate --quick` over every case: every run finishes and the report lists
-    each metric with its reference and bound."""
+def test_validate_quick_passes_and_writes_the_report(tmp_path):
+    """`sphehd validate --quick` (the CI tier) exits 0 on main: every run finishes, no
+    judged check fails, and every regression metric of the tier has a recorded value that
+    the report shows as a regression check beside the validation checks."""
     from sphehd.cli import main
-    from sphehd.validate import PLAN
+    from sphehd.validate import TIERS, read_record
     out = tmp_path / "v"
     assert main(["validate", "--quick", "--out", str(out)]) == 0
     md = (out / "report.md").read_text()
     html_text = (out / "report.html").read_text()
-    for case, *_ in PLAN:
-        assert f"## {case}: ok" in md, case
+    assert "Gate: **PASS**" in md
+    record = read_record()["quick"]
+    for run in TIERS["quick"]:
+        assert f"| {run.name} | {run.params} | ok |" in md, run.name
+        for metric in run.regress:
+            assert metric in record[run.name]["metrics"], (run.name, metric)
+            assert f"| {run.name} | {metric} | regression |" in md, (run.name, metric)
+    assert "| validation |" in md and "NOT JUDGED" in md
     assert "data:image/png;base64," in html_text
-    assert "| E_error |" in md and "| rel_error |" in md
+    assert any(out.glob("figures/*.png"))
+
+
+def test_validate_exit_status_is_1_when_a_validation_check_fails(tmp_path, monkeypatch):
+    """A judged validation check that fails makes the gate fail, and `sphehd run` too."""
+    from sphehd.cases import hydrostatic
+    from sphehd.cases._common import Tolerance
+    from sphehd.cli import _code, main
+    monkeypatch.setattr(hydrostatic, "TOLERANCES", [Tolerance("p_l2_error", 0.0, "max", 1e-12)])
+    out = tmp_path / "v"
+    assert main(["validate", "--quick", "--cases", "hydrostatic", "--out", str(out)]) == 1
+    assert "Gate: **FAIL**" in (out / "report.md").read_text()
+    res = run_case("hydrostatic", {"resolution": 20}, write=False, quiet=True)
+    assert res["status"] == "ok" and res["tolerances"][0]["verdict"] == "FAIL"
+    assert _code(res) == 1
+
+
+def test_validate_regression_check_fails_on_drift(tmp_path):
+    """A metric that moves beyond 1.5x its measured noise from the recorded value fails its
+    regression check; the recorded value itself passes."""
+    import copy
+
+    from sphehd.validate import read_record, run_validation, verdicts
+    rec = read_record()
+    path = tmp_path / "rec.json"
+    path.write_text(json.dumps(rec))
+    rows, _ = run_validation(tmp_path / "a", "quick", cases=["poiseuille"], record=path,
+                             figures=False)
+    assert verdicts(rows)[0]["FAIL"] == 0
+    moved = copy.deepcopy(rec)
+    entry = moved["quick"]["poiseuille"]["metrics"]["l2_error"]
+    entry["value"] += 3 * max(entry["noise"], 1e-12)
+    path.write_text(json.dumps(moved))
+    rows, _ = run_validation(tmp_path / "b", "quick", cases=["poiseuille"], record=path,
+                             figures=False)
+    failed = [c for c in rows[0]["checks"] if c["verdict"] == "FAIL"]
+    assert [c["check"] for c in failed] == ["regression"]
+
+
+def test_tolerance_is_judged_only_where_it_is_stated():
+    """A bound stated at resolution >= 100 is judged at 100 and 200, not at 40; a changed
+    physical parameter takes it out of judgement unless the bound is general."""
+    from sphehd.cases import laplace
+    from sphehd.cases._common import Tolerance
+    from sphehd.params import resolve
+    tol = Tolerance("dp", 1.0, "relative", 0.02, {"resolution": 100, "t_end": 1.0})
+    assert tol.judged(resolve(laplace.Params, {"resolution": 100}))[0]
+    assert tol.judged(resolve(laplace.Params, {"resolution": 200}))[0]
+    ok, why = tol.judged(resolve(laplace.Params, {"resolution": 40}))
+    assert not ok and "resolution >= 100" in why
+    assert not tol.judged(resolve(laplace.Params, {"resolution": 100, "t_end": 0.5}))[0]
+    ok, why = tol.judged(resolve(laplace.Params, {"gamma": 0.02}))
+    assert not ok and "gamma" in why
+    general = Tolerance("dp", 1.0, "relative", 0.02, general=True)
+    assert general.judged(resolve(laplace.Params, {"gamma": 0.02}))[0]
+    row = tol.check(1.5, resolve(laplace.Params, {"resolution": 40}))
+    assert row["verdict"] == "NOT JUDGED" and row["passed"] is False
 
 
 def test_bench_quick_json_and_compare(tmp_path, capsys):

@@ -1,6 +1,7 @@
-"""Fast validation subset (CI sizes). Each tolerance is the error measured at that size
-times at most 1.5 (SPEC 12), so a regression fails; the full-size bounds of the issue are
-checked by the ``slow`` tests and ``sphehd run`` (docs/status.md lists the numbers)."""
+"""Single-phase checks. The CI sizes of every case are judged by ``sphehd validate
+--quick`` (tests/test_cli.py), whose regression checks carry the commit and noise of their
+values (sphehd/data/regression.json); the bounds at the sizes SPEC states them are the
+``slow`` tests here and ``sphehd validate --full``."""
 import pytest
 
 from sphehd.runner import run_case
@@ -12,36 +13,12 @@ def run(case, **kw):
     return res
 
 
-def test_poiseuille_20():
-    # measured 0.0041 at resolution 20
-    assert run("poiseuille", resolution=20)["metrics"]["l2_error"] < 0.0062
-
-
-def test_couette_20():
-    # measured 2.26e-5 at resolution 20
-    assert run("couette", resolution=20)["metrics"]["l2_error"] < 3.4e-5
-
-
 def test_hydrostatic_20():
-    # The discretisation is exact up to the solve: 2.6e-7 with a tight PPE tolerance (the
-    # ghost pressure carries the hydrostatic jump); 5.1e-6 with the default 1e-5.
+    """The discretisation of the hydrostatic column is exact up to the solve: 2.6e-7 with
+    a tight PPE tolerance (the ghost pressure carries the hydrostatic jump); 5.1e-6 with the
+    default 1e-5."""
     assert run("hydrostatic", resolution=20, ppe_rtol=1e-8)["metrics"]["p_l2_error"] < 4e-7
     assert run("hydrostatic", resolution=20)["metrics"]["p_l2_error"] < 5e-3   # SPEC bound
-
-
-def test_taylor_green_50():
-    r = run("taylor_green", resolution=50)
-    assert r["metrics"]["decay_rate_error"] < TG50_TOL
-
-
-def test_lid_cavity_40():
-    # measured 0.035 at resolution 40 (steady at t = 15 s)
-    r = run("lid_cavity", resolution=40)
-    assert r["steady"] is True
-    assert r["metrics"]["max_dev_ghia"] < 0.052
-
-
-TG50_TOL = 0.0228   # measured 0.0152 at resolution 50
 
 
 @pytest.mark.slow

@@ -1,26 +1,46 @@
 """Shared helpers of the case modules: tolerance tables and small builders."""
 from __future__ import annotations
 
-from dataclasses import dataclass
+import dataclasses
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..state import Particles, lattice
 
 
+#: parameters that set how a run is resolved, how long it runs and how it is laid out,
+#: not the physical problem: a bound stated for a physical setup is judged whatever their
+#: values are (resolution and end time are judged by the ``at`` conditions)
+RUN_KEYS = frozenset({"resolution", "dx", "t_end", "t_end_star", "steady_stop", "steady_tol",
+                      "seed", "seeds", "record_dt", "layout", "relay_every", "relay_width",
+                      "relay_steps", "relay_relax", "pressure_bc", "ramp_periods", "jitter"})
+#: ``at`` keys that hold from the stated value up (a finer or longer run is judged too)
+AT_LEAST_KEYS = frozenset({"resolution", "t_end", "t_end_star"})
+
+
 @dataclass(frozen=True)
 class Tolerance:
-    """One row of a case's tolerance table (SPEC 11).
+    """One row of a case's tolerance table (SPEC 11): a validation check against an
+    independent reference.
 
     kind: ``"relative"`` (|m/ref - 1| <= bound), ``"absolute"`` (|m - ref| <= bound),
     ``"interval"`` (bound = (lo, hi) contains m), ``"equals"`` (m == ref),
     ``"max"`` (m <= bound; for error metrics whose reference is 0).
+
+    ``at`` holds the conditions under which the bound is stated: ``resolution`` and
+    ``t_end`` hold from the stated value up, any other key must equal the stated value.
+    Unless ``general`` (the reference follows the parameters, e.g. a direction from
+    theory), the bound is judged only for the case's default physical parameters: a run
+    that changes one (anything outside :data:`RUN_KEYS`) is not judged against it.
     """
     metric: str
     reference: object
     kind: str
     bound: object
-    at: str = ""
+    at: dict = field(default_factory=dict)
+    note: str = ""
+    general: bool = False
 
     def error(self, value):
         if self.kind == "relative":
@@ -40,6 +60,33 @@ class Tolerance:
             return self.bound[0] <= value <= self.bound[1]
         return self.error(value) <= self.bound
 
+    def judged(self, params):
+        """``(True, "")`` when the bound applies to a run with ``params``, else
+        ``(False, why)``."""
+        # the setup first (an equality), then resolution and end time
+        for key, want in sorted(self.at.items(), key=lambda kv: kv[0] in AT_LEAST_KEYS):
+            have = getattr(params, key, None)
+            if key == "resolution" and getattr(params, "dx", 0.0) > 0:
+                return False, f"stated at resolution >= {want:g}; this run sets dx instead"
+            if key in AT_LEAST_KEYS:
+                if have is None or have < want * (1 - 1e-9):
+                    return False, f"stated at {key} >= {want:g}; this run has {have:g}"
+            elif have != want:
+                return False, f"stated at {key} = {want!r}; this run has {have!r}"
+        if not self.general:
+            changed = [f.name for f in dataclasses.fields(params)
+                       if f.name not in RUN_KEYS and f.name not in self.at
+                       and getattr(params, f.name) != f.default]
+            if changed:
+                return False, ("stated for the default physical parameters; this run sets "
+                               + ", ".join(changed))
+        return True, ""
+
+    def at_text(self):
+        conds = ", ".join(f"{k} >= {v:g}" if k in AT_LEAST_KEYS else f"{k} = {v}"
+                          for k, v in self.at.items()) or "any resolution"
+        return conds + (f" ({self.note})" if self.note else "")
+
     def describe(self):
         if self.kind == "relative":
             return f"within {100 * self.bound:g} % of {self.reference:g}"
@@ -54,7 +101,19 @@ class Tolerance:
     def as_dict(self):
         b = list(self.bound) if isinstance(self.bound, tuple) else self.bound
         return {"metric": self.metric, "reference": self.reference, "kind": self.kind,
-                "bound": b, "at": self.at}
+                "bound": b, "at": self.at_text(), "when": dict(self.at),
+                "check": "validation"}
+
+    def check(self, value, params):
+        """The metrics.json row of this bound for a run: value, error, ``passed`` (the
+        value meets the bound), ``judged`` and ``verdict`` (PASS, FAIL or NOT JUDGED, with
+        ``why`` when not judged)."""
+        ok, why = self.judged(params)
+        passed = bool(self.passed(value)) if value is not None else False
+        err = self.error(value) if value is not None and not isinstance(value, str) else None
+        return {**self.as_dict(), "value": value, "error": err, "passed": passed,
+                "judged": ok, "why": why,
+                "verdict": ("PASS" if passed else "FAIL") if ok else "NOT JUDGED"}
 
 
 def tolerance_table_doc(rows) -> str:
@@ -62,7 +121,7 @@ def tolerance_table_doc(rows) -> str:
              "    metric                  must be                     at",
              "    ======================  ==========================  ================"]
     for t in rows:
-        lines.append(f"    {t.metric:<22}  {t.describe():<26}  {t.at}")
+        lines.append(f"    {t.metric:<22}  {t.describe():<26}  {t.at_text()}")
     lines.append(lines[0])
     return "\n".join(lines)
 

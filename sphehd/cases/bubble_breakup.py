@@ -43,7 +43,7 @@ class Params:
 
 
 TOLERANCES = [
-    Tolerance("area_drift", 0.0, "absolute", 0.01, "resolution=120"),
+    Tolerance("area_drift", 0.0, "absolute", 0.01, {"resolution": 120, "t_end_star": 6.0}),
 ]
 __doc__ = __doc__.format(TOLERANCES=tolerance_table_doc(TOLERANCES))
 

@@ -42,7 +42,7 @@ class Params:
 
 
 TOLERANCES = [
-    Tolerance("l2_error", 0.0, "max", 0.005, "resolution=40"),
+    Tolerance("l2_error", 0.0, "max", 0.005, {"resolution": 40}),
 ]
 __doc__ = __doc__.format(TOLERANCES=tolerance_table_doc(TOLERANCES))
 

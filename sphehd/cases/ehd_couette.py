@@ -68,7 +68,7 @@ class Params:
 
 
 TOLERANCES = [
-    Tolerance("t_star_reached", 1.0, "interval", (1.0, np.inf), "all (stable to t* >= 1)"),
+    Tolerance("t_star_reached", 1.0, "interval", (1.0, np.inf), {"t_end": 0.5}, "stable to t* >= 1"),
 ]
 __doc__ = __doc__.format(TOLERANCES=tolerance_table_doc(TOLERANCES))
 

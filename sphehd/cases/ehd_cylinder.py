@@ -63,7 +63,7 @@ class Params:
 
 
 TOLERANCES = [
-    Tolerance("E_inside_error", 0.0, "max", 0.01, "resolution=512 (32 per radius)"),
+    Tolerance("E_inside_error", 0.0, "max", 0.01, {"resolution": 512}, "32 particles per radius"),
 ]
 __doc__ = __doc__.format(TOLERANCES=tolerance_table_doc(TOLERANCES))
 

@@ -50,8 +50,8 @@ class Params:
 
 
 TOLERANCES = [
-    Tolerance("E_error", 0.0, "max", 0.005, "resolution=100"),
-    Tolerance("q_error", 0.0, "max", 0.02, "resolution=100"),
+    Tolerance("E_error", 0.0, "max", 0.005, {"resolution": 100}),
+    Tolerance("q_error", 0.0, "max", 0.02, {"resolution": 100}),
 ]
 __doc__ = __doc__.format(TOLERANCES=tolerance_table_doc(TOLERANCES))
 

@@ -95,9 +95,20 @@ class Params:
                               "stay > 0")
 
 
+def theory_shape(p: Params) -> str:
+    """The sign of the small-deformation theory along the field, D_2D ~ R^2 + R + 1 - 3S
+    (SPEC V3): "prolate" (D > 0) or "oblate"."""
+    _, eps_b, cond_b, eps_d, cond_d = CASES[p.which]
+    S, R = eps_d / eps_b, cond_d / cond_b
+    return "prolate" if R * R + R + 1 - 3 * S > 0 else "oblate"
+
+
 def tolerances(p: Params):
     return [Tolerance("t_reached", p.t_end, "interval", (p.t_end, float("inf")),
-                      "any t_end (runs stably to the end)")]
+                      note="runs stably to its end time", general=True),
+            Tolerance("shape", theory_shape(p), "equals", None, {"t_end": 1.0},
+                      "the sign of the small-deformation theory's D along the field",
+                      general=True)]
 
 
 TOLERANCES = tolerances(Params())

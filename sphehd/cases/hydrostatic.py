@@ -20,7 +20,7 @@ import numpy as np
 from ..boundaries import ScalarBC
 from ..materials import Fluid
 from ..model import FieldBCs, Model
-from ..params import param
+from ..params import ConfigError, param
 from ..boundaries import Box
 from ..physics import Gravity, Viscosity
 from ..simulation import Simulation
@@ -41,9 +41,17 @@ class Params:
     resolution: int = param(40, low=6, high=4000, doc="particles across the width")
     t_end: float = param(1.0, unit="s", low=0.0, low_open=True, doc="end time")
 
+    def validate(self):
+        rows = self.H * self.resolution / self.width
+        if abs(rows - round(rows)) > 1e-6 * rows or round(rows) < 2:
+            raise ConfigError(
+                f"parameters 'H' = {self.H!r}, 'width' = {self.width!r} and 'resolution' = "
+                f"{self.resolution!r}: the column must hold a whole number of rows of "
+                f"spacing width/resolution, at least 2 (H / dx = {rows:.4g})")
+
 
 TOLERANCES = [
-    Tolerance("p_l2_error", 0.0, "max", 0.005, "resolution=40"),
+    Tolerance("p_l2_error", 0.0, "max", 0.005, {"resolution": 40}),
 ]
 __doc__ = __doc__.format(TOLERANCES=tolerance_table_doc(TOLERANCES))
 

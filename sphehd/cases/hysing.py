@@ -48,13 +48,15 @@ class Params:
                              doc="interval of the series (centroid, velocity, circularity)")
 
 
+#: the benchmark's values hold for test case 1 at h = 1/80 over t in [0, 3]
+HYSING_AT = {"test_case": 1, "resolution": 80, "t_end": 3.0}
 TOLERANCES = [
-    Tolerance("rise_velocity_max", 0.2417, "relative", 0.015, "test_case=1, resolution=80"),
-    Tolerance("t_rise_velocity_max", 0.92, "absolute", 0.05, "test_case=1, resolution=80"),
-    Tolerance("circularity_min", 0.9013, "relative", 0.01, "test_case=1, resolution=80"),
-    Tolerance("t_circularity_min", 1.90, "absolute", 0.05, "test_case=1, resolution=80"),
-    Tolerance("centroid_y_final", 1.0813, "relative", 0.01, "test_case=1, resolution=80"),
-    Tolerance("area_drift", 0.0, "absolute", 0.005, "test_case=1, resolution=80"),
+    Tolerance("rise_velocity_max", 0.2417, "relative", 0.015, HYSING_AT),
+    Tolerance("t_rise_velocity_max", 0.92, "absolute", 0.05, HYSING_AT),
+    Tolerance("circularity_min", 0.9013, "relative", 0.01, HYSING_AT),
+    Tolerance("t_circularity_min", 1.90, "absolute", 0.05, HYSING_AT),
+    Tolerance("centroid_y_final", 1.0813, "relative", 0.01, HYSING_AT),
+    Tolerance("area_drift", 0.0, "absolute", 0.005, HYSING_AT),
 ]
 __doc__ = __doc__.format(TOLERANCES=tolerance_table_doc(TOLERANCES))
 

@@ -66,8 +66,9 @@ class Params:
 
 
 TOLERANCES = [
-    Tolerance("dp", 1.0, "relative", 0.02, "resolution=100 (gamma/R = 1 Pa)"),
-    Tolerance("dp_l2", 0.0, "max", 0.03, "resolution=100"),
+    Tolerance("dp", 1.0, "relative", 0.02, {"resolution": 100, "t_end": 1.0},
+              "gamma/R = 1 Pa"),
+    Tolerance("dp_l2", 0.0, "max", 0.03, {"resolution": 100, "t_end": 1.0}),
 ]
 __doc__ = __doc__.format(TOLERANCES=tolerance_table_doc(TOLERANCES))
 

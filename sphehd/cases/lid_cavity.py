@@ -53,7 +53,7 @@ class Params:
 
 
 TOLERANCES = [
-    Tolerance("max_dev_ghia", 0.0, "max", 0.03, "resolution=100"),
+    Tolerance("max_dev_ghia", 0.0, "max", 0.03, {"resolution": 100, "t_end": 20.0}),
 ]
 __doc__ = __doc__.format(TOLERANCES=tolerance_table_doc(TOLERANCES))
 

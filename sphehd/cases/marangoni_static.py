@@ -64,8 +64,8 @@ class Params:
 
 
 TOLERANCES = [
-    Tolerance("rel_error", 0.0, "max", 0.005, "resolution=128 (dx = 45 um)"),
-    Tolerance("rel_error_rms", 0.0, "max", 0.005, "resolution=128 (dx = 45 um)"),
+    Tolerance("rel_error", 0.0, "max", 0.005, {"resolution": 128}, "dx = 45 um"),
+    Tolerance("rel_error_rms", 0.0, "max", 0.005, {"resolution": 128}, "dx = 45 um"),
 ]
 __doc__ = __doc__.format(TOLERANCES=tolerance_table_doc(TOLERANCES))
 

@@ -42,7 +42,7 @@ class Params:
 
 
 TOLERANCES = [
-    Tolerance("decay_rate_error", 0.0, "max", 0.02, "resolution=100"),
+    Tolerance("decay_rate_error", 0.0, "max", 0.02, {"resolution": 100, "t_end": 0.5}),
 ]
 __doc__ = __doc__.format(TOLERANCES=tolerance_table_doc(TOLERANCES))
 

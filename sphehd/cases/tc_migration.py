@@ -83,9 +83,11 @@ DROP = Fluid(rho=250.0, mu=0.012, k=1.2e-6, cp=5e-5)
 
 TOLERANCES = [
     Tolerance("U_plateau", 0.145, "interval", (0.135, 0.155),
-              "finest resolution run (references 0.140-0.150, SPEC V7)"),
-    Tolerance("direction", "toward_hot", "equals", None, "all"),
-    Tolerance("net_force_resting", 0.0, "max", 0.005, "all"),
+              {"resolution": 96, "t_end": 0.12},
+              "references 0.140-0.150 in this box, SPEC V7"),
+    Tolerance("direction", "toward_hot", "equals", None, {"t_end": 0.03}),
+    Tolerance("net_force_resting", 0.0, "max", 0.005, {"resolution": 96},
+              "at the resolution of the plateau's bound"),
 ]
 __doc__ = __doc__.format(TOLERANCES=tolerance_table_doc(TOLERANCES))
 
