@@ -1,4 +1,4 @@
-"""Property-based input tests (issue 8; SPEC 12's counting rules): for every case, values
+"""Property-based input tests (SPEC 12's counting rules): for every case, values
 outside a parameter's range give a ConfigError naming the parameter (before anything is
 built), and random parameter sets inside the ranges either are rejected by the case's own
 consistency check with a ConfigError, or run a few steps at a small size with the
@@ -96,7 +96,11 @@ def _strategy(case):
 
 @pytest.mark.parametrize("case", CASES)
 def test_random_valid_inputs_run_a_few_steps(case):
+    """Random valid parameter sets of ``case`` run 3 steps with the particle count kept and
+    every field finite; at least one draw of the case must get past its consistency check
+    and run, so the test cannot pass having run nothing."""
     mod = get_case(case)
+    ran = []
 
     # no shrinking/explain phases: their tracer makes each stepped run ~100x slower
     @settings(max_examples=EXAMPLES, deadline=None, derandomize=True, database=None,
@@ -119,7 +123,9 @@ def test_random_valid_inputs_run_a_few_steps(case):
         assert n == n0 and not bad
         assert steps == (3 if mod.TIME_DEPENDENT else 0)
         TALLY["valid_ran"] += 1
+        ran.append(values)
     check()
+    assert ran, f"{case}: every drawn parameter set was rejected; nothing ran"
 
 
 def _run_small(mod, params):
@@ -137,10 +143,19 @@ def _run_small(mod, params):
 
 def test_extreme_property_ratio_is_a_named_error():
     """Found by the fuzzing: cond_b = 2e-232 against cond_d = 0.46 made the potential's
-    AMG hierarchy lose its coarse diagonals; such ratios are now rejected up front."""
+    AMG hierarchy lose its coarse diagonals; such ratios are rejected up front."""
     mod = get_case("ehd_drop")
     with pytest.raises(ConfigError, match="cond_d.*cond_b.*outside"):
         resolve(mod.Params, {"preset": "sd2", "cond_b": 2e-232, "cond_d": 0.46,
                              "eps_d": 0.99})
     with pytest.raises(ConfigError, match="eps_d.*eps_b"):
         resolve(mod.Params, {"S": 1e7, "R_ratio": 1.0})
+
+
+def test_column_height_off_the_lattice_is_a_named_error():
+    """Found by the fuzzing: a hydrostatic column whose height is not a whole number of
+    spacings put a row of particles beyond the top wall, and the PPE's CG diverged."""
+    mod = get_case("hydrostatic")
+    with pytest.raises(ConfigError, match="'H'.*'width'.*whole number"):
+        resolve(mod.Params, {"width": 4 / 3, "resolution": 10})
+    resolve(mod.Params, {"width": 0.5, "H": 1.0, "resolution": 10})
