@@ -1,6 +1,6 @@
 """A field-free drop (ehd_drop's geometry and SD1 materials, E0 = 0) driven by an imposed
 interface traction, to separate the flow solver's part of the EHD deformation from the
-electric force's (session 11).
+electric force's.
 
     python examples/imposed_traction.py --normal 0.0916 --out runs/imp-normal
     python examples/imposed_traction.py --tangential 0.05 --out runs/imp-tangential
@@ -18,7 +18,7 @@ The traction on the interface (theta from the x axis, the field axis of ehd_drop
 
 Prints the final-period D (contour extents and second moments) against the theory, and
 the radii of the first ring of drop and bulk particles at the equator and the poles:
-session 11 found that a steady circulation squeezes the gap between them at its inflow
+a steady circulation squeezes the gap between them at its inflow
 stagnation points (0.86 / 1.11 dx at T = 0.05, resolution 80, mu = 10) while the normal
 traction leaves it uniform. Defaults: resolution 80, mu = 10 (Stokes), t_end 150 s.
 """

@@ -220,7 +220,7 @@ def deformation_extent(model, axis=1, spacing=None):
 #: pairs of the first rows within this many dx of each other give the boundary points
 #: of :func:`interface_points`; a steady circulation opens the gap between the first rows
 #: at its outflow stagnation points (SD1 at 80, mu = 10, E0 = 1: 2.3 dx at the poles by
-#: t = 150 s), and a 1.2 dx cut then left no points there
+#: t = 150 s), where a 1.2 dx cut has no points
 INTERFACE_PAIR_MAX = 3.0
 
 
@@ -279,11 +279,11 @@ def first_row_gaps(x, phase, dx, axis=1, half_width=10.0, side=1):
     stagnation points and together at its inflow ones, as the streamlines there leave
     and approach the interface at the strain rate e = 2 U / a of SPEC V4's flow:
     measured on SD1 at 80 (mu = 10, E0 = 1, U = 1.0e-3 m/s, e = 0.004 1/s) the
-    equator's gap fell as exp(-e t) (0.82 / 0.70 / 0.45 / 0.39 at t = 50 / 100 / 200 /
-    225 s against 0.82 / 0.67 / 0.45 / 0.41) and the poles' grew as exp(e t) (1.20 /
+    equator's gap falls as exp(-e t) (0.82 / 0.70 / 0.45 / 0.39 at t = 50 / 100 / 200 /
+    225 s against 0.82 / 0.67 / 0.45 / 0.41) and the poles' grows as exp(e t) (1.20 /
     1.54 / 1.72 at t = 50 / 100 / 125 s against 1.22 / 1.49 / 1.65) until particles
-    refilled them (session 13). A measure of how far the particle arrangement at the
-    interface has been strained."""
+    refill them. A measure of how far the particle arrangement at the interface has
+    been strained."""
     rows = first_rows(x, phase, dx, axis, half_width, side)
     return {k: rb - rd for k, (rd, rb) in rows.items()}
 
@@ -292,12 +292,12 @@ def deformation_interface(model, axis=1, modes=4, pair_max=INTERFACE_PAIR_MAX):
     """D = (A - B)/(A + B) of the phase boundary: a Fourier series r(theta) about the
     drop's centroid (:func:`sphehd.physics.ghost_fluid.star_curve`, ``modes`` terms)
     fitted to :func:`interface_points`; A and B its diameters along
-    ``axis`` and across it (session 12). A diagnostic of the interface gap, not a better
+    ``axis`` and across it. A diagnostic of the interface gap, not a better
     D: the C = 0.5 contour and the second moments read the rows behind the first ones
     too, and a steady circulation packs those against the interface at its inflow
     stagnation points and thins them at the outflow ones, so where the gap between the
     first rows is uneven the two measures part (imposed tangential traction, a = 6 dx: at
-    t = 450 s the contour read D = -0.0034 and the boundary +0.0036, theory 0.0042; but
+    t = 450 s the contour reads D = -0.0034 and the boundary +0.0036, theory 0.0042; but
     SD4 at E0 = 0.5, a = 10 dx, mu = 10: contour 0.99 of D_2D, boundary 1.61). Both sit
     within the gap's unevenness (a few tenths of dx), which at a = 10 dx is the size of
     a low-field D. Star-shaped drops only."""

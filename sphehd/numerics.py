@@ -40,8 +40,8 @@ class Numerics:
                                      "(rho0 - rho)/(rho0 dt^2) added to div v*/dt")
     # A safety net in every case: with a 50 % dead band the per-particle term is idle in
     # a regular flow (Taylor-Green at 50, the most disordered case, has density errors
-    # within +/-20 %; with a 25 % band its decay error went from 1.52 to 2.39 %) and
-    # acts only on clusters and voids. Hysing TC1 at 80 without it ended at t = 2.96:
+    # within +/-20 %; with a 25 % band its decay error is 2.39 % against 1.52 %) and
+    # acts only on clusters and voids. Hysing TC1 at 80 without it ends at t = 2.96:
     # a cluster at 2.5 times the density in a bottom corner moving at 8 m/s, one
     # particle through the wall; with it the run reaches t = 3 with the same metrics.
     void_relax: float = param(0.2, low=0.0, high=1.0,
@@ -53,20 +53,13 @@ class Numerics:
                                           "'none': nowhere, a study option)")
     interface_contact: float = param(1.5, low=0.5, high=6.0,
                                      doc="contact distance in dx for interface_shift_band")
-    # "boundary" (2D, session 12): Laplace at 100 dp error 0.11 -> 0.006 %, spurious Ca
-    # 2.9e-4 -> 1.1e-4, and it holds a low-field drop's deformation (SD1, mu 10, E0 0.25,
-    # 80: D / D_2D 0.84 -> 1.01); but the EHD drops at E0 = 1 / 0.5 deform half as much
-    # (0.48 / 0.63), the imposed-stress circulation at a = 6 dx falls 0.95 -> 0.85 and
-    # bubble_breakup at 36 crossed a wall: not the default (docs/status.md, session 12).
-    # Session 13: its pairs reach 2.5 dx (the 1.5 dx of session 12 lost the poles' points
-    # once a circulation had opened the gap there, and SD1 at E0 = 1 then stretched
-    # without bound); SD1 at 80, mu 10, E0 = 1 still falls to 0.63 D_2D by t = 300 s: the
-    # row fits are noisy where the first rows interleave (-5.8 to 4.4 / a at the equator)
+    # "corrected" by default: "boundary" (2D) halves the EHD drops' deformation at
+    # E0 = 1 and 0.5 (docs/decisions.md)
     curvature: str = param("corrected", choices=("adami", "corrected", "boundary"),
                            doc="curvature form: of the colour gradient's normals, or of the "
                                "phase boundary ('boundary', 2D; physics/interface.py)")
     curvature_smoothing: bool = param(False, doc="delta-weighted Shepard average of kappa "
-                                                 "(did not cure the Hysing instability at "
+                                                 "(does not cure the Hysing instability at "
                                                  "resolution 48; off)")
     viscous_form: str = param("full", choices=("hu_adams", "full", "full_weighted"),
                               doc="viscous term: div(mu grad v) or div(mu (grad v + grad v^T))")
@@ -75,8 +68,8 @@ class Numerics:
     electric_gradient: str = param("phase_normal", choices=("full", "phase", "phase_normal"),
                                    doc="E = -grad phi at the interface: over all neighbours, "
                                        "one-sided over the row's own phase, or one-sided "
-                                       "in its normal component only (the default since "
-                                       "session 11; 2D; physics/electric.py)")
+                                       "in its normal component only (the default; 2D; "
+                                       "physics/electric.py)")
     potential_operator: str = param("harmonic", choices=("harmonic", "ghost_fluid"),
                                     doc="div(cond grad phi) across the interface: pair "
                                         "Laplacian with the harmonic mean, or the ghost-"

@@ -158,7 +158,7 @@ def test_ehd_cylinder_128_R3():
 
 
 def test_ehd_cylinder_ghost_fluid_removes_the_first_order_jump_error():
-    """R = 0.05 at 128 (8 per radius), measured (session 10): ghost fluid 0.93 % max /
+    """R = 0.05 at 128 (8 per radius), measured: ghost fluid 0.93 % max /
     0.61 % mean, harmonic pair mean 3.38 / 2.75 % (its first-order error at the curved
     jump; 1.83 % at 512, the ghost-fluid 0.74 %)."""
     gf = run("ehd_cylinder", resolution=128, R_ratio=0.05)
@@ -231,9 +231,9 @@ def test_ghost_fluid_needs_a_level_set():
 
 
 def test_ehd_cylinder_uniform_field_shows_the_ring_lattice_seam():
-    # R = 1 is a uniform field, so the error is the lattice's alone. Measured at 128
-    # (session 4): plain rings 1.27 % max / 0.97 % mean (the seam's density hole acts as a
-    # resistive ring), relaxed seam with a lattice core 0.34 % / 0.12 %.
+    # R = 1 is a uniform field, so the error is the lattice's alone. Measured at 128:
+    # plain rings 1.27 % max / 0.97 % mean (the seam's density hole acts as a resistive
+    # ring), relaxed seam with a lattice core 0.34 % / 0.12 %.
     plain = run("ehd_cylinder", resolution=128, R_ratio=1.0)
     relaxed = run("ehd_cylinder", resolution=128, R_ratio=1.0, layout="rings_relaxed")
     assert relaxed["E_inside_error"] < 0.0052
@@ -243,9 +243,9 @@ def test_ehd_cylinder_uniform_field_shows_the_ring_lattice_seam():
 
 def test_ehd_drop_short_run_deforms_the_right_way():
     """SD1 (R > S) turns prolate with equator-to-pole surface flow, SD4 (R < S) oblate with
-    pole-to-equator flow, within the first seconds at resolution 48 (measured, session 6:
-    last sample D at t = 9.2 s SD1 +2.62e-2, SD4 -2.93e-3 with the declared slow-flow
-    numerics; SD4 turns oblate only after t = 4 s, so t = 6 s was too early for a robust
+    pole-to-equator flow, within the first seconds at resolution 48 (measured: last
+    sample D at t = 9.2 s SD1 +2.62e-2, SD4 -2.93e-3 with the declared slow-flow
+    numerics; SD4 turns oblate only after t = 4 s, so t = 6 s is too early for a robust
     bound)."""
     for preset, sign, bound, circ in (("sd1", 1, 1.7e-2, "equator_to_pole"),
                                       ("sd4", -1, 1.9e-3, "pole_to_equator")):
@@ -264,7 +264,7 @@ def test_ehd_drop_short_run_deforms_the_right_way():
 
 
 def test_ehd_drop_relay_keeps_the_first_rows_and_the_deformation():
-    """ehd_drop with ``relay_every`` (physics/relay.py, session 13): SD1 at 48 re-laid
+    """ehd_drop with ``relay_every`` (physics/relay.py): SD1 at 48 re-laid
     every 2 s to t = 10 s, each re-lay spread over 20 steps, deforms as without it (last
     D within 3 %; measured 0.02962 against 0.02907 with the default 40 relaxation
     iterations, 0.02895 without them) and keeps its area; the re-lays are counted and
@@ -288,9 +288,9 @@ def test_ehd_drop_relay_keeps_the_first_rows_and_the_deformation():
 
 
 def test_ehd_drop_relay_steps_default_spreads_over_the_interval():
-    """relay_steps = 0 (the default since session 14) spreads each re-lay over 80 % of
-    the steps between re-lays at the current dt, so it ends before the next one starts
-    (the review of session 13: a fixed count could outlast the interval)."""
+    """relay_steps = 0 (the default) spreads each re-lay over 80 % of the steps between
+    re-lays at the current dt, so it ends before the next one starts (a fixed count can
+    outlast the interval)."""
     res = run_case("ehd_drop", dict(preset="sd1", resolution=32, t_end=1.2,
                                     steady_stop=False, relay_every=1.0), write=False,
                    quiet=True)
@@ -306,8 +306,7 @@ def test_ehd_drop_relay_steps_default_spreads_over_the_interval():
 
 def test_blowup_in_the_middle_of_a_relay_keeps_its_parts_left(tmp_path, monkeypatch):
     """SPEC 12's blow-up guard puts back the step before, and the gradual re-lay's count
-    of parts left with it: the failure checkpoint resumes the re-lay where it was (the
-    review of session 14)."""
+    of parts left with it: the failure checkpoint resumes the re-lay where it was."""
     from sphehd.model import Model
     step = Model.step
     snap = {}
@@ -333,12 +332,12 @@ def test_blowup_in_the_middle_of_a_relay_keeps_its_parts_left(tmp_path, monkeypa
 
 @pytest.mark.slow
 def test_ehd_drop_sd5_80_runs_to_300_s():
-    # Issue 8 item 5. Measured (session 6, wall_projection "adjoint"): status ok at t =
+    # Issue 8 item 5. Measured (wall_projection "adjoint"): status ok at t =
     # 300 s (7,368 steps, 258 s on one thread), D_before_drift -0.2173 (Basilisk -0.219
     # +/- 4 %: -0.8 %), t_drift 235 s, area drift +0.008 %. After t_drift the drop moves
     # sideways toward a wall (SPEC V3), so the final-period D (-0.182) measures that.
-    # With session 5's walls this run failed at t = 232.8 s (a particle through the
-    # right wall next to a corner).
+    # With wall_projection "consistent" this run fails at t = 232.8 s (a particle through
+    # the right wall next to a corner).
     res = run_case("ehd_drop", dict(preset="sd5", resolution=80, t_end=300.0),
                    write=False, quiet=True)
     assert res["status"] == "ok", res["reason"]
@@ -416,12 +415,12 @@ def test_steady_test_waits_for_two_periods_after_the_ramp():
 
 
 def test_ehd_drop_sd5_40_runs_to_300_s():
-    # Issue 8 item 5, the CI-sized SD5 run. Measured (session 6): status ok at t = 300 s
+    # Issue 8 item 5, the CI-sized SD5 run. Measured: status ok at t = 300 s
     # (2,605 steps, 40 s on one thread), area drift +0.13 %, D_before_drift -0.356 (5
     # particles per radius: a stability test, not a validation; SD5 is validated at 80
-    # and 120). With session 5's walls it failed at t = 121 s (a particle through the top
-    # wall near a corner): the projection amplified the velocity of the particles next
-    # to each corner by 4 % per step (tests/test_wall_projection.py).
+    # and 120). With wall_projection "consistent" it fails at t = 121 s (a particle
+    # through the top wall near a corner): that projection amplifies the velocity of the
+    # particles next to each corner by 4 % per step (tests/test_wall_projection.py).
     res = run_case("ehd_drop", dict(preset="sd5", resolution=40, t_end=300.0),
                    write=False, quiet=True)
     assert res["status"] == "ok", res["reason"]
@@ -491,7 +490,7 @@ def test_traction_force_moments_match_the_interface_stress_jump(op, ef):
     uniform (taken as measured inside, so the box's images drop out):
     tau_n = eps_b E_in^2 [(R^2 + 1 - 2 S) cos 2 theta + R^2 - 1] / 4,
     tau_t = eps_b E_in^2 (R - S) sin 2 theta / 2 (with theta from the field axis).
-    Measured (session 10): normal +3.4 % / -0.9 %, tangential -4.1 % / -6.6 % (harmonic /
+    Measured: normal +3.4 % / -0.9 %, tangential -4.1 % / -6.6 % (harmonic /
     ghost-fluid potential); the default balanced stress divergence reads +17 % / +34 %."""
     from sphehd.cases import ehd_drop
     from sphehd.runner import split_overrides
@@ -533,7 +532,7 @@ def test_traction_force_needs_two_phases():
 
 
 def test_default_field_gradient_is_2d_only_with_a_named_error():
-    # the default one-sided normal gradient (session 11) has no 3D path: a 3D model is
+    # the default one-sided normal gradient has no 3D path: a 3D model is
     # refused before any JIT with the parameter's name, and runs with "full"
     from sphehd.numerics import Numerics
     dx = 1.0 / 4

@@ -91,7 +91,7 @@ def test_imposed_normal_traction_deforms_the_drop_not_the_gap(tmp_path):
     # drop (mu = 10, a = 4 dx). The static balance is D = A a / (3 gamma) = 0.01527; the
     # overdamped approach reaches its maximum by t = 30 s (0.0148 measured, -3 %), and the
     # first rings of both phases move together (gap 1.018 / 1.018 dx), unlike under a
-    # steady circulation (session 11)
+    # steady circulation
     sys.path.insert(0, str(ROOT / "examples"))
     import imposed_traction
     met, theory, rings = imposed_traction.main(

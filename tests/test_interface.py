@@ -106,10 +106,10 @@ def test_deformation_interface_where_the_first_rows_have_parted():
     outflow stagnation points (2.3 dx at the poles of SD1 at 80, mu = 10, by t = 150 s).
     With the particles within 0.9 dx of the boundary removed on both sides over 40
     degrees around each pole (a gap of about 2.8 dx there), the boundary points still
-    cover the poles and D reads within 0.003 (measured 0.0483 for 0.05); the 1.2 dx
-    pair cut of session 12 left no points there (its 4-mode fit extrapolates to the
-    same D here, but in the imposed-traction run at a = 6 dx it fell from 0.0042 to 0
-    within 20 s as the poles' points dropped out)."""
+    cover the poles and D reads within 0.003 (measured 0.0483 for 0.05); a 1.2 dx pair
+    cut leaves no points there (its 4-mode fit extrapolates to the same D here, but in
+    the imposed-traction run at a = 6 dx it falls from 0.0042 to 0 within 20 s as the
+    poles' points drop out)."""
     from types import SimpleNamespace as NS
     from sphehd import diagnostics as dg
     dx = 1.0 / 20
@@ -131,7 +131,7 @@ def test_deformation_interface_where_the_first_rows_have_parted():
 
 
 def test_boundary_curvature_of_a_circle():
-    """numerics.curvature = "boundary" (session 12): a parabola through the midpoints of
+    """numerics.curvature = "boundary": a parabola through the midpoints of
     the drop-bulk pairs near each row. On the ring-lattice circle (15 / 30 / 50 particles
     per radius) its |grad C|-weighted mean is within 0.2 % of 1/R (measured -0.04 /
     +0.03 / +0.04 %) and its RMS error over the reliable rows at most 1.6 % (1.4 / 0.8 /
@@ -205,7 +205,7 @@ def _strain_first_rows(x, ph, dx, R):
 
 
 def test_relay_band_restores_the_rows_and_keeps_the_boundary():
-    """physics.relay (session 13): a ring-lattice drop whose first rows have been pushed
+    """physics.relay: a ring-lattice drop whose first rows have been pushed
     0.3 dx toward the interface near the equator and 0.3 dx away from it near the poles
     (gaps 0.4 and 1.6 dx, as a circulation leaves them) is re-laid: the gaps come back to
     1 dx within 0.1, the particles of each phase stay theirs, the boundary's D stays
@@ -237,7 +237,7 @@ def test_relay_band_restores_the_rows_and_keeps_the_boundary():
 
 
 def test_relay_relax_evens_the_density_around_the_band():
-    """relay_band's Fickian relaxation (session 14, ``relax`` iterations of
+    """relay_band's Fickian relaxation (``relax`` iterations of
     shifting.fickian_relax on the particles 1 to width + 4 dx from the curve): on the SD1
     drop at 80, its first rows strained as in the test above, the largest deviation of
     the kernel sum dx^2 sum_j W_ij from the lattice's within 1-7 dx of the interface falls

@@ -90,7 +90,7 @@ def test_snapshots_vtk_and_load(tmp_path):
 
 def test_overwrite_removes_the_earlier_runs_outputs_only(tmp_path):
     """A re-run with overwrite must not leave the earlier run's snapshots (``load`` reads
-    every snap_*.npz: session 12 found a shorter re-run mixed with the longer first one),
+    every snap_*.npz, so a shorter re-run would mix with the longer first one),
     and files the user put in the folder stay."""
     out = tmp_path / "run"
     run_case("hydrostatic", {"resolution": 10, "t_end": 0.3}, out=out, quiet=True,
@@ -106,8 +106,8 @@ def test_overwrite_removes_the_earlier_runs_outputs_only(tmp_path):
 
 
 def test_a_series_that_appears_after_a_resume_is_padded():
-    """A run resumed from a checkpoint written before its case recorded a series (session
-    12: ehd_drop's D_interface) keeps every series aligned with t: the new one starts
+    """A run resumed from a checkpoint written before its case recorded a series (e.g.
+    ehd_drop's D_interface) keeps every series aligned with t: the new one starts
     with NaN, and ehd_drop's measure averages its finite part."""
     from sphehd.cases import hydrostatic
     from sphehd.params import resolve

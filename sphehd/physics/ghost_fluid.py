@@ -28,14 +28,15 @@ with phi^S_n(y_j) = n . (g + H (y_j - x_l)) from a weighted least-squares quadra
 (l = i or j): linear in phi, so the operator is a sparse matrix, no longer symmetric
 (solved by BiCGStab + AMG). The correction stays on the pairs that cross the interface.
 
-Which phase's gradient: the enclosed one. Measured on ehd_cylinder (session 10, resolution
-512 = 32 particles per radius): R = 0.05 (S the poorer conductor) 0.74 % max / 0.16 %
-mean, R = 3 (S the better one, |1 - k_S/k_O| = 2) 0.72 % / 0.39 %; the exterior's
-gradient instead (the poorer conductor at R = 3) gave -3.3 / -5.4 % at 256 / 512: a
-one-sided quadratic fit on the concave side, where the field is not uniform, leaves
-ghost errors about 4x larger (measured with the exact solution plugged in), and they did
-not converge there. Not understood further; the enclosed phase is a choice that holds
-for an inclusion or a drop in a uniform field, whose interior field is nearly uniform.
+Which phase's gradient: the enclosed one (docs/decisions.md). Measured on ehd_cylinder
+(resolution 512 = 32 particles per radius): R = 0.05 (S the poorer conductor) 0.74 % max
+/ 0.16 % mean, R = 3 (S the better one, |1 - k_S/k_O| = 2) 0.72 % / 0.39 %; the
+exterior's gradient instead (the poorer conductor at R = 3) gives -3.3 / -5.4 % at 256 /
+512: a one-sided quadratic fit on the concave side, where the field is not uniform,
+leaves ghost errors about 4x larger (measured with the exact solution plugged in), and
+they do not converge there. Not understood further; the enclosed phase is a choice that
+holds for an inclusion or a drop in a uniform field, whose interior field is nearly
+uniform.
 
 Needs a level set: psi (signed distance, < 0 in the enclosed phase), its unit gradient
 and kappa at the foot point of every particle; ``ehd_cylinder`` supplies the exact circle

@@ -13,7 +13,7 @@ Neumann (insulated).
 * Implicit (``implicit=True``): backward Euler, (V rho cp / dt) T^(n+1) - V L(T^(n+1)) =
   (V rho cp / dt) T^n with the operator renormalised row by row as the explicit one
   (each row divided by its factor keeps the matrix symmetric:
-  :func:`sphehd.operators.backward_euler_system`; without it the diffusion was 0.8 %
+  :func:`sphehd.operators.backward_euler_system`; without it the diffusion is 0.8 %
   slow), an SPD Helmholtz system solved by CG + AMG through
   :func:`sphehd.linalg.solve` (SPEC 5: in V7-V8 the thermal bound can sit below the
   capillary one); no time-step bound.

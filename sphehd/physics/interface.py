@@ -300,17 +300,14 @@ def _fill_unfitted(ptr, col, rel, kappa, fitted, n):
 #: to the other phase (which keeps a second row, one spacing behind the first, out). A
 #: steady circulation opens the gap between the first rows at its outflow stagnation
 #: points like exp(2 U t / a) (SD1 at 80, mu = 10, E0 = 1: 1.7 dx at the poles by t =
-#: 150 s); with the 1.5 dx of session 12 the poles then had no points, their curvature
-#: fell to 0.58 of the shape's and the drop stretched without bound (D 0.06 -> 0.18 by
-#: t = 144 s); with 2.5 dx the same run follows the default's D(t) to within 0.005 up to
-#: t = 200 s (both dip to 0.051 at t = 145-160 s and come back when particles refill the
-#: poles' gap), but then falls to 0.038 at 300 s (the default: 0.060)
+#: 150 s): 2.5 dx keeps the poles' points there, which a 1.5 dx cut loses
+#: (docs/decisions.md)
 BOUNDARY_PAIR = 2.5
 
 
 def boundary_curvature(ptr, col, x_all, c_all, nhat, reliable, kappa_c, n, dx, support):
-    """Curvature of the phase boundary itself (``numerics.curvature = "boundary"``,
-    session 12; 2D): the boundary points are the midpoints of the pairs of drop and bulk
+    """Curvature of the phase boundary itself (``numerics.curvature = "boundary"``;
+    2D): the boundary points are the midpoints of the pairs of drop and bulk
     particles closer than :data:`BOUNDARY_PAIR` dx and within dx / 2 of each member's
     nearest distance to the other phase (the first rows, whatever their gap; on the
     drops' ring lattice they lie on the circle to O(dx^2 / a)), and each reliable row

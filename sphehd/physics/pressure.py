@@ -18,9 +18,10 @@ Pressure ghosts: Dirichlet sides give p_g = 2 p_wall - p_s. On Neumann sides
   is not symmetric and has eigenvalues above 1 at walls: 1.044 on the initial lattice of
   a closed box, at the two particles next to each corner (1.058 at a particle 0.4 dx
   from a side wall in SD5 at 64), i.e. a velocity that grows by 4-6 % per step whatever
-  dt, which ended SD5 below resolution 80 and Hysing TC1's corner cluster. With
-  ``"adjoint"`` the largest eigenvalue of the same box is 1.004, away from the walls.
-- ``"consistent"`` (sessions 1-5): the projection-consistent gradient of SPEC 3,
+  dt, which stops SD5 below resolution 80 and drives Hysing TC1's corner cluster. With
+  ``"adjoint"`` the largest eigenvalue of the same box is 1.004, away from the walls
+  (docs/decisions.md).
+- ``"consistent"``: the projection-consistent gradient of SPEC 3,
   dp/dn = rho n.(v*_s - v_wall)/dt, i.e. p_g = p_s + rho_s (n.(v*_s - v_wall)/dt) d_sg,
   with the wall-normal component of v* mirrored as even in the source (so that the flux
   is not counted twice). Both give an exactly linear hydrostatic pressure under a

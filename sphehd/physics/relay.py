@@ -1,5 +1,5 @@
-"""Re-laying the interface band of a star-shaped phase region (session 13; 2D; an option
-of ``ehd_drop``: ``relay_every``).
+"""Re-laying the interface band of a star-shaped phase region (2D; an option of
+``ehd_drop``: ``relay_every``).
 
 Why: near the stagnation points of a steady circulation the particles of the first rows
 follow the streamlines, which approach the interface at its inflow points and leave it
@@ -12,7 +12,7 @@ the moments, the curvature and with it the capillary force) sees the strained ro
 deformation. Xu shifting, driven by number-density gradients, does not see an
 anisotropic arrangement of uniform density, and holding the first rows at the interface
 stops the exchange of particles between the rows and the interior that the circulation
-needs (both measured in session 13).
+needs (both measured).
 
 What: the remeshing of remeshed SPH (Chaniotis, Poulikakos & Koumoutsakos 2002, J. Comput.
 Phys. 182), only in a band of ``width`` rows each side of the interface and on rows
@@ -26,34 +26,35 @@ carried fields are interpolated to the new positions by Shepard averages over th
 particles (support 2h), the pressure over the old particles of the row's own phase (it
 jumps across the interface).
 
-Measured (session 13; SD1, mu = 10, resolution 80, a = 10 dx, re-laid every 10 s):
+Measured (SD1, mu = 10, resolution 80, a = 10 dx, re-laid every 10 s):
 the gaps stay within 0.06 dx of 1, where without re-lays D / D_2D falls as E0 falls
 (0.978 / 0.953 / 0.837 at E0 = 1 / 0.5 / 0.25: the strained rows' reading).
 
 * At once (``relay_steps = 1``, :func:`relay_particles`): D / D_2D 1.099 / 1.070 / 1.087
-  (before the rows kept their phase along the curve). A re-lay moves the band's
-  particles by 0.02-0.12 dx in one step, where the flow moves them 4e-4 dx per step, and
-  the next steps carry a velocity spike in the re-laid rows (7-8 times the flow's speed
-  at 80, 20-26 times at 160, where SPEC 12's blow-up test stopped E0 = 0.25, 0.5 and 1
-  at a re-lay); the positions alone give it, the interpolated fields do not.
-* Spread over ``relay_steps`` steps (:class:`GradualRelay`; session 13's ``ehd_drop``
-  default was 50): SD1 at 48 re-laid every 2 s deforms within 0.5 % of the run without re-lays (at
-  once: 13 % less); at 80 over 120 steps D / D_2D is 1.099 at E0 = 1 and 1.034 at 0.25.
-  But while a re-lay is spread the circulation is 40-60 % stronger (u_theta_45 -1.47e-3
-  during, -1.15e-3 between re-lays at E0 = 1, the default -1.00e-3; -9.8e-5 / -6.0e-5 at
-  0.25, theory -7.8e-5): the shift moves the band about as fast as the flow does, and
-  the pressure answers the arrangement it changes.
-* Why (session 14): the new rows' last row meets the unmoved particles beyond the band,
-  and there the kernel sum was 7-11 % off the lattice's (SD1 at 80, t = 39 s; at most
-  3 % before the re-lay). The drops' dead-band density term (``void_relax``, beyond
-  2 %) answers that with a divergence source, so the flow pushed against the shift:
-  with ``void_relax = 0`` the surface velocity stayed at -1.17e-3 (but D crept up to
-  1.5 D_2D by 200 s without the term), and masking the term in the band only moved the
-  jump to the end of each re-lay. Now ``relax`` iterations of Fickian shifting even out
-  the density from 1 dx to width + 4 dx on both sides (max deviation 0.11 -> 0.025 on
-  that state): with 40 (the default) u_theta_45 stays within -1.18e-3 to -1.22e-3
-  through re-lays (20: -1.21e-3 to -1.29e-3; theory with the box -1.21e-3 to -1.25e-3).
-  ``relay_steps = 0`` (the default) spreads each re-lay over 80 % of the interval.
+  (measured at commit e4321cd, whose rows do not keep their phase along the curve). A
+  re-lay moves the band's particles by 0.02-0.12 dx in one step, where the flow moves
+  them 4e-4 dx per step, and the next steps carry a velocity spike in the re-laid rows
+  (7-8 times the flow's speed at 80, 20-26 times at 160, where SPEC 12's blow-up test
+  stops E0 = 0.25, 0.5 and 1 at a re-lay); the positions alone give it, the
+  interpolated fields do not.
+* Spread over ``relay_steps`` steps (:class:`GradualRelay`), measured without the
+  density relaxation below (commit f773e2a): over 50 steps SD1 at 48 re-laid every 2 s
+  deforms within 0.5 % of the run without re-lays (at once: 13 % less); at 80 over 120
+  steps D / D_2D is 1.099 at E0 = 1 and 1.034 at 0.25. While such a re-lay is spread the
+  circulation is 40-60 % stronger (u_theta_45 -1.47e-3 during, -1.15e-3 between re-lays
+  at E0 = 1, the default -1.00e-3; -9.8e-5 / -6.0e-5 at 0.25, theory -7.8e-5): the shift
+  moves the band about as fast as the flow does, and the pressure answers the
+  arrangement it changes.
+* Density relaxation: the new rows' last row meets the unmoved particles beyond the
+  band, where the kernel sum is 7-11 % off the lattice's without it (SD1 at 80, t = 39
+  s; at most 3 % before the re-lay), and the drops' dead-band density term
+  (``void_relax``, beyond 2 %) answers that with a divergence source that pushes the
+  flow against the shift. ``relax`` iterations of Fickian shifting even out the density
+  from 1 dx to width + 4 dx on both sides (max deviation 0.11 -> 0.025 on that state):
+  with 40 (the default; docs/decisions.md) u_theta_45 stays within -1.18e-3 to
+  -1.22e-3 through re-lays (20: -1.21e-3 to -1.29e-3; theory with the box -1.21e-3 to
+  -1.25e-3). ``relay_steps = 0`` (the default) spreads each re-lay over 80 % of the
+  interval.
 
 Experimental.
 """
@@ -65,7 +66,7 @@ import numpy as np
 _SAMPLES = 4001
 
 #: Fickian iterations that even out the number density around a re-laid band (ehd_drop
-#: ``relay_relax``): SD1 at 80 (mu = 10, E0 = 1, every 10 s over 120 steps) kept
+#: ``relay_relax``): SD1 at 80 (mu = 10, E0 = 1, every 10 s over 120 steps) keeps
 #: u_theta_45 at -1.18e-3 to -1.22e-3 with 40, -1.21e-3 to -1.29e-3 with 20, and
 #: -1.15e-3 to -1.47e-3 without (theory with the box: -1.21e-3 to -1.25e-3)
 RELAX_ITERATIONS = 40
@@ -124,7 +125,7 @@ def relay_band(x, phase, dx, width=3, modes=8, side=1, relax=RELAX_ITERATIONS,
     ``relax`` iterations of Fickian shifting (:func:`sphehd.physics.shifting.fickian_relax`)
     then even out the number density of the particles from 1 dx to ``width`` + 4 dx from
     the curve on either side (the first rows stay on their rows): the band's last rows meet
-    the unmoved particles beyond it, and without it the kernel sum there was 7-11 % off.
+    the unmoved particles beyond it, and without it the kernel sum there is 7-11 % off.
 
     Returns (x_new, moved, info): the (n, 2) positions with the band's particles moved,
     the boolean mask of the moved particles, and a dict with the particle counts of the

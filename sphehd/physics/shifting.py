@@ -155,8 +155,8 @@ def tangential_near_interface(ctx, dr, model=None):
     """(I - n n) dr for the particles that could cross the interface: those with a reliable
     normal (``interface_shift_band = "reliable"``, the band of 2h each side) or only those
     with a particle of the other phase within ``interface_contact`` dx (``"contact"``);
-    ``"none"`` leaves dr as it is (a study option: session 12 found the low-field drift
-    the same without the restriction)."""
+    ``"none"`` leaves dr as it is (a study option: the low-field drift measures the same
+    without the restriction)."""
     band = model.numerics.interface_shift_band if model is not None else "reliable"
     if band == "none":
         return dr

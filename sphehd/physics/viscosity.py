@@ -34,7 +34,7 @@ CG + AMG through :func:`sphehd.linalg.solve`. It removes the viscous bound. With
 full forms the grad(mu).grad(v)^T term couples the components and is taken implicitly
 too: one coupled system for all components, solved by GMRES with each component's
 Helmholtz AMG cycle as the block preconditioner (:func:`sphehd.linalg.solve_coupled`),
-so no viscous bound remains either. Measured on V8 at 40 (session 7, docs/status.md):
+so no viscous bound remains either. Measured on V8 at 40 (docs/status.md):
 D at t = 1 s at the capillary step is 9 % below the explicit run with backward Euler and
 3 % above it with Crank-Nicolson.
 """
