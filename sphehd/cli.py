@@ -113,6 +113,8 @@ def main(argv=None):
                       help="every bound at its stated resolution, hours; resumes")
     va.add_argument("--cases", default=None, help="comma-separated subset of case names")
     va.add_argument("--out", default=None, help="report folder (default runs/validate-TIER)")
+    va.add_argument("--resume", action="store_true",
+                    help="keep run folders that are complete (the default with --full)")
     va.add_argument("--no-resume", action="store_true",
                     help="with --full: run again even where a run folder is complete")
     va.add_argument("--record-regression", action="store_true",
@@ -212,10 +214,12 @@ def main(argv=None):
                         raise unknown_key(c, known, what="validation case")
             out = args.out or f"runs/validate-{tier_name}"
             if args.record_regression:
-                va_mod.record_regression(tier_name, out, cases=cases)
+                # two perturbed runs per metric for the CI tier, one for the longer tiers
+                va_mod.record_regression(tier_name, out, cases=cases,
+                                         seeds=(1, 2) if tier_name == "quick" else (1,))
                 return 0
-            rows, _ = va_mod.run_validation(out, tier=tier_name, cases=cases,
-                                            resume=False if args.no_resume else None)
+            resume = True if args.resume else (False if args.no_resume else None)
+            rows, _ = va_mod.run_validation(out, tier=tier_name, cases=cases, resume=resume)
             counts, bad = va_mod.verdicts(rows)
             print(f"validate --{tier_name}: {len(rows)} runs, {counts['PASS']} checks pass, "
                   f"{counts['FAIL']} fail, {counts['NOT JUDGED']} not judged"

@@ -319,17 +319,21 @@ def verdicts(rows):
 
 
 def record_regression(tier, out, cases=None, seeds=(1, 2), record=RECORD):
-    """Measure each run of ``tier`` once as it is and once per seed with perturbed
-    positions; write value and noise (the largest change a perturbation made) of every
-    regression metric to ``record`` under ``tier``, with the commit."""
+    """Run each run of ``tier`` into ``out`` as it is, and the runs with regression
+    metrics once more per seed with perturbed positions; write value and noise (the
+    largest change a perturbation made) of every regression metric to ``record`` under
+    ``tier``, with the commit. ``run_validation(out, tier, resume=True)`` then writes the
+    report from the same runs."""
     out = Path(out)
     data = read_record(record)
     entries = data.get(tier, {})
     commit = git_commit()
     for run in TIERS[tier]:
-        if not run.regress or (cases and run.case not in cases):
+        if cases and run.case not in cases:
             continue
         base, _, wall, _ = execute(run, out / run.name)
+        if not run.regress:
+            continue
         vals = [base["metrics"]]
         for s in seeds:
             res, _, _, _ = execute(run, None, setup=perturber(s), write=False)
