@@ -3,7 +3,9 @@
 A checkpoint holds everything the next steps depend on, so a resumed run gives bitwise
 the same particle arrays as the uninterrupted one (SPEC 12): the particle arrays, the
 model clock, the PPE solver state (warm-start vector, AMG hierarchy age and the matrix it
-was built from, so the same hierarchy is rebuilt), the callbacks' next due times and the
+was built from, so the same hierarchy is rebuilt), each term's state (its solvers', and
+what else a later step reads: :meth:`sphehd.model.Model.state`), the simulation's blow-up
+watch (:meth:`sphehd.simulation.Simulation.state`), the callbacks' next due times and the
 recorded series. It is written atomically (temporary file, then ``os.replace``): the
 previous checkpoint stays readable until the new one is complete.
 """
@@ -29,6 +31,8 @@ def write_checkpoint(sim, path, meta: dict):
         arrays["m_" + k] = np.asarray(v)
     for k, v in sim.series.items():
         arrays["s_" + k] = np.asarray(v, dtype=np.float64)
+    for k, v in sim.state().items():
+        arrays["sim_" + k] = np.asarray(v)
     if getattr(sim, "contours", None) is not None:
         arrays.update(contour_arrays(sim.contours))
     meta = dict(meta, callbacks_next_time=[cb.next_time for cb in sim.callbacks],
@@ -49,12 +53,15 @@ def restore(sim, path):
         parts = Particles.from_arrays({k[2:]: z[k] for k in z.files if k.startswith("p_")})
         mstate = {k[2:]: z[k] for k in z.files if k.startswith("m_")}
         series = {k: z["s_" + k].tolist() for k in meta["series_keys"]}
+        sstate = {k[4:]: z[k] for k in z.files if k.startswith("sim_")}
         contours = contours_from_arrays(z, "c_") if "c_times" in z.files else None
     m = sim.model
     m.particles = parts
     m._props = {}
     m.set_state(mstate)
     sim.series = series
+    if sstate:                 # absent from checkpoints of earlier versions
+        sim.set_state(sstate)
     if contours is not None:
         sim.contours = contours
     for cb, t in zip(sim.callbacks, meta["callbacks_next_time"]):

@@ -154,6 +154,9 @@ class Model:
 
     # -- checkpoint state ----------------------------------------------------------------
     def state(self) -> dict:
+        """Everything the next steps read besides the particle arrays: the clock, the
+        phases' reference densities, the PPE solver, a gradual re-lay under way and each
+        term's state (:func:`_term_state`, keys ``term_<name>_``)."""
         st = {"time": self.time, "step_count": self.step_count,
               "rho_bar0": np.array([self.rho_bar0.get(k, np.nan) for k in range(len(self.fluids))])}
         for k, v in self.ppe.state().items():
@@ -164,10 +167,8 @@ class Model:
             st["relay_steps"] = rs.steps
             st["relay_steps_left"] = rs.steps_left
         for term in self.terms:
-            solver = getattr(term, "solver", None)
-            if solver is not None:
-                for k, v in solver.state().items():
-                    st[f"term_{term.name}_{k}"] = v
+            for k, v in _term_state(term).items():
+                st[f"term_{term.name}_{k}"] = v
         return st
 
     def set_state(self, st: dict):
@@ -182,10 +183,29 @@ class Model:
             self.relay_shift = GradualRelay(st["relay_offset"], int(st["relay_steps"]),
                                             int(st["relay_steps_left"]))
         for term in self.terms:
-            solver = getattr(term, "solver", None)
             pre = f"term_{term.name}_"
-            if solver is not None and any(k.startswith(pre) for k in st):
-                solver.set_state({k[len(pre):]: v for k, v in st.items() if k.startswith(pre)})
+            sub = {k[len(pre):]: v for k, v in st.items() if k.startswith(pre)}
+            if sub:
+                _set_term_state(term, sub)
+
+
+def _term_state(term) -> dict:
+    """What ``term`` carries across steps: its ``state()`` (a term that owns more than one
+    solver, or other values a later step reads, defines ``state`` / ``set_state``), else
+    the state of its ``solver`` (warm start and AMG hierarchy), else nothing."""
+    own = getattr(term, "state", None)
+    if own is not None:
+        return own()
+    solver = getattr(term, "solver", None)
+    return solver.state() if solver is not None else {}
+
+
+def _set_term_state(term, st: dict) -> None:
+    own = getattr(term, "set_state", None)
+    if own is not None:
+        own(st)
+    elif getattr(term, "solver", None) is not None:
+        term.solver.set_state(st)
 
 
 __all__ = ["Model", "FieldBCs", "StepInfo", "Fluid", "Box", "ScalarBC", "VelocityBC"]

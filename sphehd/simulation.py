@@ -194,3 +194,15 @@ class Simulation:
 
     def series_arrays(self):
         return {k: np.asarray(v) for k, v in self.series.items()}
+
+    # -- checkpoint state ---------------------------------------------------------------
+    def state(self) -> dict:
+        """The blow-up watch's history (the first step's dt, NaN before it, and the
+        recent max |v|), which decides whether a later step stops the run."""
+        return {"dt_first": np.nan if self.dt_first is None else self.dt_first,
+                "speeds": np.asarray(self._speeds, dtype=np.float64)}
+
+    def set_state(self, st: dict) -> None:
+        dt = float(st["dt_first"])
+        self.dt_first = None if np.isnan(dt) else dt
+        self._speeds = [float(v) for v in np.asarray(st["speeds"])]

@@ -23,7 +23,7 @@ their sources, and the same :func:`sphehd.linalg.solve` as the PPE (CG + AMG, to
   so E keeps each phase's value up to the interface, where E_n jumps by the conductivity
   ratio, instead of averaging the two over the support. The Maxwell stress then jumps
   within one kernel width, as the colour gradient of the CSF force does, rather than
-  being smeared twice (once by grad phi, once by div T). Session 9, SD4 at E0 = 0.25
+  being smeared twice (once by grad phi, once by div T). Measured on SD4 at E0 = 0.25
   (Stokes regime, mu = 10, a = 10 dx): the tangential force's sin 2 theta moment spreads
   over r - a = -2.5 ... +2.5 dx with the full gradient and -1.5 ... +1.5 dx with the
   one-sided one; the interior circulation goes from 0.77 to 0.94 of SPEC V4's Stokes
@@ -33,7 +33,7 @@ their sources, and the same :func:`sphehd.linalg.solve` as the PPE (CG + AMG, to
   component (n from the colour gradient) one-sided and keeps the full-support tangential
   component, which is continuous across the interface: the same circulation (0.95), and
   at resolution 80 SD5's sideways drift reaches 0.5 a at t = 206 s (235 s with "full",
-  148 s with "phase"). ``"phase_normal"`` is the default since session 11 (SD1 at 240:
+  148 s with "phase"). ``"phase_normal"`` is the default (docs/decisions.md; SD1 at 240:
   -0.4 % against Basilisk, "full" -1.8 %; SD4 at 240 -10.0 %, "full" -13.8 %; the
   mean error of SD1-SD5 at 80 3.7 %, "full" 4.8 %; SPEC V4's surface velocity within
   15 %, "full" 28 % low); 2D only, so a 3D model must set ``"full"``.
@@ -52,7 +52,7 @@ their sources, and the same :func:`sphehd.linalg.solve` as the PPE (CG + AMG, to
   div T = q E vanishes identically (uniform eps/cond, div(cond grad phi) = 0), while its
   discretisation does not where the field is singular. In the continuum both equal
   q E - 1/2 |E|^2 grad eps (:func:`point_force`; compared in the tests away from the
-  interface). ``"traction"`` (experimental, session 10): the jump [T.n] from one-sided
+  interface). ``"traction"`` (experimental): the jump [T.n] from one-sided
   fields, applied on the interface as the CSF is (:meth:`ElectricField._traction`). At
   t = 0 on SD1 (resolution 80) the balanced form's cos 2 theta normal and sin 2 theta
   tangential moments are 17 % and 34 % above the stress jump of the drop's interior
@@ -528,3 +528,20 @@ class ElectricField:
             return np.inf, "electric"
         return model.numerics.c_body * np.sqrt(model.h / self.last_amax), "electric"
 
+    # -- checkpoint state -------------------------------------------------------------
+    def state(self) -> dict:
+        """What the next steps read: both potential solvers' states (the harmonic
+        form's keys unprefixed, the ghost-fluid form's with ``gf_``) and the last force's
+        maximum, which sets the next step's bound (:meth:`max_dt`)."""
+        st = dict(self.solver.state())
+        st.update({"gf_" + k: v for k, v in self.solver_gf.state().items()})
+        st["last_amax"] = self.last_amax
+        return st
+
+    def set_state(self, st: dict) -> None:
+        gf = {k[3:]: v for k, v in st.items() if k.startswith("gf_")}
+        self.solver.set_state({k: v for k, v in st.items()
+                               if not k.startswith("gf_") and k != "last_amax"})
+        if gf:
+            self.solver_gf.set_state(gf)
+        self.last_amax = float(st.get("last_amax", 0.0))
