@@ -161,8 +161,8 @@ def ring_lattice(lo, hi, dx, center, r_rings, r_interface=None, r_core=0.0,
     the rings start there and the lattice fills the core too (the few-particle rings at
     the centre are irregular: a 0.9 % field error at the centre of ``ehd_cylinder`` in a
     uniform field, 0.5 % with the core). Both are off by default: the validated results
-    were measured with the plain seam, and the relaxed one changed Hysing TC1 at 40
-    (centroid y(3) 1.0724 -> 1.0403; docs/status.md, session 4).
+    are measured with the plain seam, and the relaxed one moves Hysing TC1 at 40
+    (centroid y(3) 1.0724 -> 1.0403; docs/status.md).
     """
     from ..state import lattice
     center = np.asarray(center, float)

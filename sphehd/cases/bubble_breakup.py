@@ -85,10 +85,9 @@ def build(p: Params, numerics=None) -> Simulation:
 def numerics_overrides(p: Params) -> dict:
     """Declared numerical overrides (SPEC 12): those of Hysing test case 2, the other case
     at density ratio 1000 (:func:`sphehd.cases.hysing.numerics_overrides` gives the
-    reasons). Measured at resolution 36 (session 4): with the defaults the blow-up guard
-    stopped the run at t = 0.74 s (t* = 0.52); with the overrides a particle crossed the
-    side wall at t = 3.17 s (t* = 2.2), before the break-up: the case does not yet run
-    through."""
+    reasons). Measured at resolution 36: with the defaults the blow-up guard stops the
+    run at t = 0.74 s (t* = 0.52); with the overrides a particle crosses the side wall at
+    t = 3.17 s (t* = 2.2), before the break-up: the case does not run through."""
     return dict(HIGH_DENSITY_RATIO)
 
 

@@ -1,4 +1,4 @@
-"""Circular inclusion in a uniform field, no flow (issue 4; SPEC 10).
+"""Circular inclusion in a uniform field, no flow (SPEC 10).
 
 Setup: square box of side L = 16 a (``L_over_a``), inclusion of radius a at the centre with
 conductivity ratio ``R_ratio`` = cond_in/cond_out (cond_out = 1), electrodes on the bottom
@@ -112,7 +112,7 @@ def numerics_overrides(p: Params) -> dict:
 
 numerics_overrides.__doc__ = """The ghost-fluid potential operator (the level set is the exact
 circle): the harmonic pair operator's first-order error at the curved jump reads 1.83 %
-at R = 0.05 and 512 (target 1 %), the ghost-fluid one 0.74 % (session 10)."""
+at R = 0.05 and 512 (target 1 %), the ghost-fluid one 0.74 %."""
 
 
 def reference(p: Params) -> dict:

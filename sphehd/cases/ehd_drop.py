@@ -15,8 +15,8 @@ section 9 (gamma = 1 N/m for SD1-SD4, 3 N/m for SD5); explicit ``eps_d``, ``cond
 ``eps_d``/``cond_d`` is an error). A value of 0 means "from the preset".
 
 ``ramp_periods`` > 0 switches the field on gradually: E0^2 rises linearly over that many
-T2 (the default 0 is the step field of SPEC V3 and Basilisk). Measured on SD1 at 240
-(session 7): with a ramp of one T2 the peak-to-peak of D over the second and third
+T2 (the default 0 is the step field of SPEC V3 and Basilisk). Measured on SD1 at 240:
+with a ramp of one T2 the peak-to-peak of D over the second and third
 periods (t = 42-83 s and 83-124 s) falls from 0.0327 and 0.0122 to 0.0084 and 0.0066,
 but what is left decays only by a factor 0.8 per period, so the steady test is not
 passed sooner. (The step field's ringing is physical: Basilisk's SD1 series rings the
@@ -31,8 +31,8 @@ centre) or until ``t_end`` (300 s), in which case ``steady`` is false.
 Metrics: ``D`` (mean over the last T2 of the C = 0.5 contour extents, SPEC 7; signed,
 > 0 prolate along the field), ``D_moments`` (second moments), ``D_interface`` (the
 same extents of a Fourier curve fitted to the midpoints of the pairs of the drop's and
-the bulk's first rows: the phase boundary itself; session 12, pairs of any gap up to
-3 dx since session 13, :func:`sphehd.diagnostics.deformation_interface`), ``D_2D`` (theory,
+the bulk's first rows: the phase boundary itself; pairs of any gap up to 3 dx,
+:func:`sphehd.diagnostics.deformation_interface`), ``D_2D`` (theory,
 unbounded fluid), ``D_over_D2D``, ``D_2D_box`` and ``D_over_D2D_box`` (the same
 small-deformation theory in this box, :func:`sphehd.box_theory.drop_in_box_linear`: the
 limit D / Ca_E approaches as E0 falls; 0.990 D_2D for SD1 and 0.764 D_2D for SD4 at
@@ -65,7 +65,7 @@ on rows parallel to the fitted boundary every so many seconds, spread over
 ``relay_steps`` steps (0: 80 % of the interval) and with the density around the band
 evened by ``relay_relax`` Fickian iterations. It keeps the first rows' gaps near 1 dx
 in the Stokes regime (mu = 10, resolution 160, E0 = 0.25: D / D_2D_box 0.966 / 1.011 for
-SD1 and 0.993 / 1.027 for SD4, contour / moments, sessions 14-15); it cannot keep up
+SD1 and 0.993 / 1.027 for SD4, contour / moments); it cannot keep up
 with the presets' mu = 1 circulations (SD4 re-laid every second: D -12 %).
 
 Tolerances (SD1 defaults; the D reference and bound follow the preset: 7 % for SD1-SD3,
@@ -145,7 +145,7 @@ class Params:
     layout: str = param("rings", choices=("rings", "rings_relaxed"),
                         doc="initial particles: rings around the drop out to R + 4 dx, "
                             "or rings only within 4 dx of the interface with relaxed "
-                            "seams (removes SD1's t = 0 electric-force overdrive; session 15)")
+                            "seams (removes SD1's t = 0 electric-force overdrive)")
     relay_every: float = param(0.0, unit="s", low=0.0,
                                doc="re-lay the interface band on rows parallel to the "
                                    "boundary every this many seconds (0: never; "
@@ -382,7 +382,7 @@ GHOST_FLUID_WARNING = (
     "full-support E across the interface, then falls short, so the drops deform less: "
     "SD1 at 80 D = 0.0564 (harmonic 0.0614, Basilisk 0.0631), SD4 about -0.035 (harmonic "
     "-0.0639, Basilisk -0.066); with electric_force = 'traction' SD1 is 0.0640 but SD4 "
-    "deforms at half the rate and drifts (session 10)")
+    "deforms at half the rate and drifts")
 
 
 def _drop_levelset(model, ctx):
@@ -399,13 +399,13 @@ def numerics_overrides(p: Params) -> dict:
 
 numerics_overrides.__doc__ = SLOW_FLOW_SHIFT_REASON + """
 
-For ``ehd_drop`` the density term is 0.2 instead of 0.05 (session 4). With 0.05, SD5 at
-resolution 80 failed at t = 245 s every time: the drop drifts sideways (as in Basilisk,
-SPEC V3) until its circulation reaches a bottom corner, where a particle 0.2-0.3 dx from
-the side wall sat at a pressure 1 Pa below its neighbours and the velocity there grew by
-e every second. With 0.2 SD5 runs to t = 300 s. The same change moved D at resolution 80
+For ``ehd_drop`` the density term is 0.2 instead of 0.05. With 0.05, SD5 at resolution
+80 fails at t = 245 s every time: the drop drifts sideways (as in Basilisk, SPEC V3)
+until its circulation reaches a bottom corner, where a particle 0.2-0.3 dx from the side
+wall sits at a pressure 1 Pa below its neighbours and the velocity there grows by e every
+second. With 0.2 SD5 runs to t = 300 s. Going from 0.05 to 0.2 moves D at resolution 80
 by -0.7 % (SD1), +1.3 % (SD2) and -1.2 % (SD4). The SD1, SD2 and SD4 runs at 240 in
-docs/status.md were made with 0.05."""
+docs/status.md use 0.05."""
 
 
 def build(p: Params, numerics=None) -> Simulation:
@@ -560,7 +560,7 @@ def reference(p: Params) -> dict:
         out["u_theta_45"] * image**2 * an.circulation_confinement(b / p.R_drop, M)
         for b in (L / 2, L / np.sqrt(2))]
     # the same small-deformation theory in this box (walls no-slip, electrodes top and
-    # bottom, insulating sides): sphehd.box_theory, exact to 1e-5 (session 15)
+    # bottom, insulating sides): sphehd.box_theory, exact to 1e-5
     box = drop_in_box_linear(S, R, M, p.L_over_R)
     out["D_2D_box"] = box["D_extents"] * ca
     out["u_theta_45_box"] = box["u_theta_45"] * eps_b * p.E0**2 * p.R_drop / p.mu_b
@@ -612,7 +612,7 @@ def measure(sim) -> dict:
            if p.E0 > 0 else np.nan,
            "oscillation_period": oscillation_period(s["t"], s["D"]),
            "max_speed": float(s["max_speed"][-1])}
-    for k in ("gap_pole", "gap_equator"):     # the final state's (session 13)
+    for k in ("gap_pole", "gap_equator"):     # the final state's
         out[k] = float(s[k][-1]) if k in s else np.nan
     # the re-lays so far (the callback runs at the first step past each multiple)
     out["relay_count"] = int(sim.model.time // p.relay_every) if p.relay_every > 0 else 0

@@ -82,8 +82,8 @@ def numerics_overrides(p: Params) -> dict:
     return dict(SLOW_FLOW_SHIFT)
 
 
-numerics_overrides.__doc__ = SLOW_FLOW_SHIFT_REASON + """ In this case (session 6,
-t_end 1 s) the default numerics let the drop's particle density spread grow steadily
+numerics_overrides.__doc__ = SLOW_FLOW_SHIFT_REASON + """ In this case (t_end 1 s)
+the default numerics let the drop's particle density spread grow steadily
 (standard deviation 0.3 % at t = 0, 6.2 % at t = 1 s, resolution 60) and dp with it
 (1.007 at t = 0.1 s, 1.033 at t = 1 s); with the override dp stays flat: 60: dp 1.0048,
 dp_l2 0.23 %, Ca_spurious 1.8e-4 (default 1.0281, 1.12 %, 3.8e-3); 100: dp 1.0011, dp_l2
