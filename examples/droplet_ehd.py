@@ -1,7 +1,8 @@
-"""A drop in an electric field and a temperature gradient (SPEC V8, case ``ehd_tc``): the
+"""A drop in an electric field and a temperature gradient (case ``ehd_tc``): the
 leaky-dielectric stresses deform it while the Marangoni stresses from the heated top wall
-pull it along; or (``--case ehd_drop``) the isothermal SD1-SD5 drops of SPEC V3 against
-the Basilisk reference and 2D small-deformation theory.
+pull it along; or (``--case ehd_drop``) the isothermal SD1-SD5 drops against the Basilisk
+reference and 2D small-deformation theory. It prints whether the migration direction and
+the shape match what the physics expects.
 
     python examples/droplet_ehd.py                      # V8 case 1 at 40 x 40 to t = 1 s (1-2 minutes)
     python examples/droplet_ehd.py --tc-case 3 --resolution 60 --t-end 4
@@ -9,8 +10,8 @@ the Basilisk reference and 2D small-deformation theory.
     python examples/droplet_ehd.py --variant 2 --out runs/v8-2   # run folder, as sphehd run --out
     python examples/droplet_ehd.py --case ehd_drop --runs runs/sd1-120 --figure sd1.png
 
-Writes the run folder (metrics.json, series.csv, final.npz, run.log; snapshots and
-ParaView files with --snapshot-dt) and a PNG in it (or at ``--figure``). ``--runs`` plots
+Writes the run folder (metrics.json, series.csv, final.npz, run.log, snapshots and the
+ParaView collection run.pvd) and a PNG in it (or at ``--figure``). ``--runs`` plots
 existing run folders instead of running. From a notebook: ``from examples.droplet_ehd
 import main; main(["--resolution", "32"])``.
 """
@@ -24,15 +25,19 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 import sphehd  # noqa: E402
-from sphehd import plotting  # noqa: E402
+from sphehd import data, plotting  # noqa: E402
 from sphehd.numerics import Numerics  # noqa: E402
 from sphehd.runner import run_case  # noqa: E402
 
-REF = Path(__file__).resolve().parents[2] / "shared" / "reference"
+
+def check_line(what, measured, expected, why):
+    """One line saying whether a measured outcome matches what the physics expects."""
+    verdict = "as expected" if measured == expected else "NOT as expected"
+    return f"check: {what}: {measured} ({verdict}: {why} gives {expected})"
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0].replace("\n", " "))
     ap.add_argument("--case", default="ehd_tc", choices=["ehd_tc", "ehd_drop"])
     ap.add_argument("--variant", "--tc-case", dest="tc_case", type=int, default=1,
                     choices=[1, 2, 3],
@@ -43,10 +48,11 @@ def main(argv=None):
     ap.add_argument("--t-end", type=float, default=None,
                     help="end time in s (default 1 for ehd_tc, 150 for ehd_drop)")
     ap.add_argument("--E0", type=float, default=1.0)
-    ap.add_argument("--snapshot-dt", type=float, default=0.0)
+    ap.add_argument("--snapshot-dt", type=float, default=None,
+                    help="snapshot interval in s (default: 50 over the run; 0: none)")
     ap.add_argument("--runs", nargs="*", default=None)
     ap.add_argument("--reference", default=None,
-                    help="Basilisk D(t) CSV (default: shared/reference for the preset)")
+                    help="Basilisk D(t) CSV (default: the preset's series in sphehd.data)")
     ap.add_argument("--out", default=None,
                     help="run folder, as for sphehd run (default runs/droplet_ehd-...); a "
                          "path ending in .png is taken as --figure")
@@ -68,12 +74,18 @@ def main(argv=None):
     met0 = sphehd.load(runs[0])["metrics"]
     preset = met0["params"]["preset"]
     ref_path = Path(args.reference) if args.reference else \
-        REF / f"ehd_drop_{preset}_basilisk_64cells.csv"
+        data.path(f"ehd_drop_{preset}_basilisk_64cells")
     if ref_path.exists() and met0["params"]["E0"] == 1.0:
         ref = plotting.read_reference(ref_path)
         a1.plot(ref[:, 0], ref[:, 1], "k-", lw=0.8, label="Basilisk, 64 cells/diameter")
     d2d = met0["reference"]["D_2D"]
     a1.axhline(d2d, color="0.5", ls=":", label=f"D_2D theory = {d2d:.4f}")
+    if met0["metrics"]:
+        shape = lambda d: "prolate" if d > 0 else "oblate"   # noqa: E731
+        print(check_line("shape along the field", shape(met0["metrics"]["D"]), shape(d2d),
+                         "the small-deformation theory's D_2D"))
+        print(check_line("surface circulation", met0["metrics"]["circulation"],
+                         met0["reference"]["circulation"], "the sign of R - S"))
     for rd in runs:
         run = sphehd.load(rd)
         s, met = run["series"], run["metrics"]
@@ -117,6 +129,13 @@ def coupled(args):
         runs = [out]
     run = sphehd.load(runs[-1])
     s, met, final = run["series"], run["metrics"], run["final"]
+    if met["metrics"]:
+        print(check_line("migration", met["metrics"]["direction"],
+                         met["reference"]["expected_direction"],
+                         "thermocapillary migration (gamma falls with T)"))
+        print(check_line("shape along the field", met["metrics"]["shape"],
+                         met["reference"]["expected_shape"],
+                         "the small-deformation theory's sign of D"))
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4.2))
     a1.plot(s["t"], s["D_field"], label="D along the field")
     R = met["params"]["R_drop"]

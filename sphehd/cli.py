@@ -39,8 +39,31 @@ def _code(res):
     return 0 if res["status"] == "ok" and not failed_checks(res) else 1
 
 
+def set_threads(n):
+    """Use ``n`` Numba threads in this process (ConfigError outside 1 .. the pool size)."""
+    import numba
+    top = numba.config.NUMBA_NUM_THREADS
+    if not 1 <= n <= top:
+        raise ConfigError(f"--threads {n}: must be in [1, {top}] (NUMBA_NUM_THREADS or the "
+                          "number of cores)")
+    numba.set_num_threads(n)
+
+
+def numba_cache_is_cold() -> bool:
+    """True when Numba has no cached kernels of this installation (the first run compiles
+    them, about 30 s)."""
+    import os
+    from pathlib import Path
+    root = Path(__file__).resolve().parent
+    where = os.environ.get("NUMBA_CACHE_DIR")
+    dirs = [Path(where)] if where else [root / "__pycache__"]
+    return not any(any(d.rglob("neighbors*.nbi")) for d in dirs if d.is_dir())
+
+
 def main(argv=None):
+    from . import __version__
     ap = argparse.ArgumentParser(prog="sphehd", description="ISPH for two-phase EHD flows")
+    ap.add_argument("--version", action="version", version=f"sphehd {__version__}")
     sub = ap.add_subparsers(dest="cmd", required=True)
     sub.add_parser("list", help="print the case names, one a line")
     r = sub.add_parser("run", help="run a case and write DIR/metrics.json")
@@ -58,11 +81,14 @@ def main(argv=None):
                    help="write DIR/checkpoint.npz every N steps")
     r.add_argument("--snapshot-every", type=int, default=0, metavar="N",
                    help="write a snapshot (npz + VTK) every N steps")
-    r.add_argument("--snapshot-dt", type=float, default=0.0, metavar="T",
-                   help="write a snapshot every T seconds of simulated time")
+    r.add_argument("--snapshot-dt", type=float, default=None, metavar="T",
+                   help="write a snapshot every T seconds of simulated time (default: 50 "
+                        "snapshots over the end time; 0: only the final state)")
     r.add_argument("--no-vtk", action="store_true", help="snapshots as npz only")
     r.add_argument("--log-every", type=int, default=10, metavar="N",
                    help="write a run.log line every N steps (default 10)")
+    r.add_argument("--threads", type=int, default=None, metavar="N",
+                   help="Numba threads (default: NUMBA_NUM_THREADS, else every core)")
     rs = sub.add_parser("resume", help="continue a run from its checkpoint")
     rs.add_argument("run_dir")
     rs.add_argument("--t-end", type=float, default=None)
@@ -92,6 +118,9 @@ def main(argv=None):
     sw.add_argument("--grid", action="append", metavar="KEY=v1,v2,...", default=[])
     sw.add_argument("--set", action="append", metavar="KEY=VALUE", default=[])
     sw.add_argument("--jobs", type=int, default=1)
+    sw.add_argument("--threads", type=int, default=None, metavar="N",
+                    help="Numba threads per run (default: NUMBA_NUM_THREADS, else cores "
+                         "// jobs)")
     sw.add_argument("--dask", default=None, metavar="ADDRESS",
                     help="run the points on a Dask distributed scheduler (e.g. "
                          "tcp://host:8786) instead of --jobs local processes")
@@ -112,6 +141,8 @@ def main(argv=None):
     tier.add_argument("--full", dest="tier", action="store_const", const="full",
                       help="every bound at its stated resolution, hours; resumes")
     va.add_argument("--cases", default=None, help="comma-separated subset of case names")
+    va.add_argument("--threads", type=int, default=None, metavar="N",
+                    help="Numba threads (default: NUMBA_NUM_THREADS, else every core)")
     va.add_argument("--out", default=None, help="report folder (default runs/validate-TIER)")
     va.add_argument("--resume", action="store_true",
                     help="keep run folders that are complete (the default with --full)")
@@ -122,6 +153,12 @@ def main(argv=None):
                          "and write them to sphehd/data/regression.json")
     args = ap.parse_args(argv)
     try:
+        if getattr(args, "threads", None) is not None and args.cmd in ("run", "validate"):
+            set_threads(args.threads)
+        if args.cmd in ("run", "validate", "resume") and not getattr(args, "params", False):
+            if numba_cache_is_cold():
+                print("sphehd: compiling kernels (first run only, about 30 s)",
+                      file=sys.stderr, flush=True)
         if args.cmd == "list":
             from .cases import CASES
             print("\n".join(CASES))
@@ -142,10 +179,21 @@ def main(argv=None):
             args.case = case
             if args.params:
                 from .cases import get_case
-                from .params import specs
-                for name, (f, spec) in specs(get_case(args.case).Params).items():
-                    print(f"{name:<14} = {f.default!r:<12} {spec.unit:<8} "
-                          f"{spec.describe():<20} {spec.doc}")
+                from .numerics import Numerics
+                from .params import resolve, specs
+                mod = get_case(args.case)
+                declared = getattr(mod, "numerics_overrides", lambda p: {})(
+                    resolve(mod.Params, {}))
+                for title, cls in ((f"case parameters of {args.case}", mod.Params),
+                                   ("numerical parameters (every case)", Numerics)):
+                    print(f"# {title}")
+                    for name, (f, spec) in specs(cls).items():
+                        default = declared.get(name, f.default) if cls is Numerics \
+                            else f.default
+                        mark = " (set by the case)" if cls is Numerics and name in declared \
+                            else ""
+                        print(f"{name:<22} = {default!r:<12} {spec.unit:<8} "
+                              f"{spec.describe():<20} {spec.doc}{mark}")
                 return 0
             res = run_case(args.case, overrides, out=args.out,
                            overwrite=args.overwrite, quiet=args.quiet,
@@ -193,8 +241,10 @@ def main(argv=None):
                 raise ConfigError(f"--jobs {args.jobs}: must be >= 1")
             out = args.out or ("runs/sweep-" + args.case + "-" +
                                datetime.datetime.now().strftime("%Y%m%d-%H%M%S"))
+            if args.threads is not None and args.threads < 1:
+                raise ConfigError(f"--threads {args.threads}: must be >= 1")
             rows, wall = run_sweep(args.case, parse_grid(args.grid), _parse_sets(args.set),
-                                   out, jobs=args.jobs, dask=args.dask)
+                                   out, jobs=args.jobs, dask=args.dask, threads=args.threads)
             failed = sum(r["status"] != "ok" for r in rows)
             print(f"sweep: {len(rows)} runs ({failed} failed) in {wall:.1f} s; "
                   f"summary in {out}/summary.csv")
@@ -245,6 +295,10 @@ def _plot(args):
     if not run_dir.is_dir():
         raise ConfigError(f"plot: {str(run_dir)!r} is not a run folder")
     if args.animate:
+        from .output import load
+        if not load(run_dir)["snapshots"]:
+            raise ConfigError(f"plot --animate: {str(run_dir)!r} has no snapshots (run with "
+                              "--snapshot-every N or --snapshot-dt T)")
         out = plotting.animate(run_dir, out=args.out, field=args.field)
         print(f"animation: {out}")
         return 0

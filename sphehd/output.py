@@ -15,11 +15,21 @@ class OutputError(OSError):
     pass
 
 
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
 def atomic_write_bytes(path, data: bytes):
+    """Write ``data`` to ``path`` through a temporary file in the same folder and a
+    rename, so a reader never sees half a file; the file's mode follows the user's umask
+    (as ``open`` would give it), not the 0600 of the temporary file."""
     path = Path(path)
     try:
         fd, tmp = tempfile.mkstemp(dir=path.parent, prefix="." + path.name + ".", suffix=".tmp")
         try:
+            os.fchmod(fd, 0o666 & ~_umask())
             with os.fdopen(fd, "wb") as f:
                 f.write(data)
                 f.flush()

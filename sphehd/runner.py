@@ -80,19 +80,29 @@ def clear_outputs(out):
             f.unlink()
 
 
+#: snapshots per run when the caller names no interval
+DEFAULT_SNAPSHOTS = 50
+
+
 def run_case(case, overrides=None, out=None, overwrite=False, quiet=False, write=True,
-             checkpoint_every=0, snapshot_every=0, snapshot_dt=0.0, vtk=True, log_every=10,
+             checkpoint_every=0, snapshot_every=0, snapshot_dt=None, vtk=True, log_every=10,
              setup=None):
     """Run ``case`` with ``overrides``; return the metrics.json dict.
 
     Raises ConfigError for invalid input before anything is compiled or stepped.
-    ``checkpoint_every`` N writes ``checkpoint.npz`` every N steps; ``snapshot_every`` N
-    steps or ``snapshot_dt`` simulated seconds write snapshots (npz, and VTK unless
-    ``vtk=False``). ``setup(sim)``, when given, is applied to the built simulation before
-    it runs (``sphehd validate`` perturbs the positions with it to measure noise).
+    ``checkpoint_every`` N writes ``checkpoint.npz`` every N steps (a run that writes
+    always leaves one at its end); ``snapshot_every`` N steps or ``snapshot_dt`` simulated
+    seconds write snapshots (npz, and VTK unless ``vtk=False``); with neither given
+    (``snapshot_dt=None``) a time-dependent case writes :data:`DEFAULT_SNAPSHOTS` over its
+    end time, and ``snapshot_dt=0`` writes none but the final state. ``setup(sim)``, when
+    given, is applied to the built simulation before it runs (``sphehd validate`` perturbs
+    the positions with it to measure noise).
     """
     mod = get_case(case)
     params, numerics = split_overrides(mod, dict(overrides or {}))
+    auto_snapshots = snapshot_dt is None and not snapshot_every and write \
+        and mod.TIME_DEPENDENT
+    snapshot_dt = snapshot_dt or 0.0
     for name, val in (("checkpoint_every", checkpoint_every), ("snapshot_every", snapshot_every),
                       ("snapshot_dt", snapshot_dt), ("log_every", log_every - 1)):
         if val < 0:
@@ -102,6 +112,8 @@ def run_case(case, overrides=None, out=None, overwrite=False, quiet=False, write
     outdir = prepare_out(case, out, overwrite) if write else None
     t0 = time.perf_counter()
     sim = mod.build(params, numerics=numerics)
+    if auto_snapshots:
+        snapshot_dt = sim.stop_time / DEFAULT_SNAPSHOTS
     if setup is not None:
         setup(sim)
     meta = {"case": case, "params": as_dict(params), "numerics": as_dict(numerics),
@@ -265,9 +277,8 @@ def _finish(mod, case, sim, params, numerics, outdir, meta, t0, quiet, write):
         sim.progress = _Progress(sim, case)
     try:
         sim.run()
-        if write and meta.get("checkpoint_every"):
-            # the end state too, so `sphehd resume DIR --t-end T` extends a finished run
-            # from where it stopped rather than from the last periodic checkpoint
+        if write:
+            # the end state, so that `sphehd resume DIR --t-end T` extends any finished run
             write_checkpoint(sim, checkpoint_path(outdir), meta)
         metrics = mod.measure(sim)
     except (SimulationError, SolverError) as e:
@@ -311,6 +322,12 @@ def _finish(mod, case, sim, params, numerics, outdir, meta, t0, quiet, write):
     if write:
         write_series_csv(outdir / "series.csv", sim.series)
         write_final_snapshot(outdir / "final.npz", sim, {"case": case, **as_dict(params)})
+        if meta.get("vtk", True):
+            # the final (or last good) state as the collection's last entry, so that
+            # run.pvd opens in ParaView after any run
+            writer = SnapshotWriter(outdir, {"case": case, **as_dict(params)}, vtk=True)
+            if not writer.entries or writer.entries[-1][0] != model.step_count:
+                writer(sim)
         if getattr(sim, "contours", None):
             write_contours(outdir / "contours.npz", sim.contours)
         for name, table in (getattr(sim, "tables", None) or {}).items():

@@ -8,7 +8,8 @@ of the parameters and scalar metrics and a plot.
 For ``ehd_drop`` with ``S`` and ``R_ratio`` on the grid the plot is the (S, R) map: the
 measured D/Ca_E against D_2D/Ca_E of small-deformation theory, prolate and oblate regions
 (the D_2D = 0 curve R^2 + R + 1 = 3 S) and the R = S line where the circulation reverses.
-Each worker process runs with ``NUMBA_NUM_THREADS = max(1, cores // jobs)``.
+Each worker process runs with ``threads`` Numba threads: ``--threads N`` if given, else the
+user's ``NUMBA_NUM_THREADS`` if set, else ``max(1, cores // jobs)``.
 
 On a Dask distributed cluster (``--dask ADDRESS``, or ``dask=`` a ``Client``, a cluster
 or an address from Python; the optional extra ``pip install "sphehd[dask]"``) each point
@@ -82,7 +83,19 @@ def _row(pt, res):
     return row
 
 
-def run_sweep(case, grid: dict, fixed: dict, out, jobs=1, dask=None, dask_timeout=20.0):
+def worker_threads(jobs, threads=None):
+    """Numba threads per local worker: ``threads``, else ``NUMBA_NUM_THREADS`` when the
+    user set it, else the cores shared among ``jobs`` workers."""
+    if threads is not None:
+        return int(threads)
+    env = os.environ.get("NUMBA_NUM_THREADS")
+    if env and env.strip().isdigit() and int(env) > 0:
+        return int(env)
+    return max(1, (os.cpu_count() or 1) // max(jobs, 1))
+
+
+def run_sweep(case, grid: dict, fixed: dict, out, jobs=1, dask=None, dask_timeout=20.0,
+              threads=None):
     """Run every combination; return (rows, wall seconds). Invalid input of any point is
     reported (ConfigError) before anything runs. ``dask``: run on a Dask cluster (an
     address such as ``tcp://host:8786``, a ``distributed`` cluster or ``Client``)
@@ -119,7 +132,7 @@ def run_sweep(case, grid: dict, fixed: dict, out, jobs=1, dask=None, dask_timeou
             if own:
                 client.close()
     else:
-        threads = max(1, (os.cpu_count() or 1) // max(jobs, 1))
+        threads = worker_threads(jobs, threads)
         import multiprocessing as mp
         # spawn: a forked child would inherit the parent's Numba thread pool
         with ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("spawn")) as ex:

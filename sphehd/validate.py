@@ -271,7 +271,7 @@ def execute(run, folder, resume=False, setup=None, write=True):
             return done, series, done.get("wall_s", 0.0), True
     t0 = time.perf_counter()
     res = run_case(run.case, run.params, out=folder if write else None, overwrite=True,
-                   quiet=True, setup=setup, write=write)
+                   quiet=True, setup=setup, write=write, snapshot_dt=0.0 if write else None)
     sim = res.pop("_sim")
     return res, {k: np.asarray(v) for k, v in sim.series.items()}, \
         time.perf_counter() - t0, False

@@ -61,8 +61,7 @@ CASES = {1: ("vertical", 1.0, 50.0, 0.5, 150.0),
 @dataclass(frozen=True)
 class Params:
     case: int = param(1, low=1, high=3, doc="thesis case 1, 2 or 3")
-    variant: int = param(0, low=0, high=3, doc="the same as case, under the name of the "
-                                               "issue's contract (0: take case)")
+    variant: int = param(0, low=0, high=3, doc="alias of case (0: take case)")
     resolution: int = param(120, low=16, high=4000, doc="particles across the box side")
     t_end: float = param(4.0, unit="s", low=0.0, low_open=True, doc="end time")
     L: float = param(0.04, unit="m", low=0.0, low_open=True, doc="box side")
@@ -168,7 +167,11 @@ def build(p: Params, numerics=None) -> Simulation:
 def reference(p: Params) -> dict:
     return {"thesis_shape": {1: "prolate", 2: "prolate (along the horizontal field)",
                              3: "oblate, toward break-up"}[p.which],
-            "thesis_direction": "toward_cold", "t_reached": p.t_end}
+            "thesis_direction": "toward_cold", "t_reached": p.t_end,
+            # thermocapillary migration goes toward the hot wall when gamma_T < 0 (the
+            # thesis's text says toward the cold one)
+            "expected_direction": "toward_hot" if p.gamma_T < 0 else "toward_cold",
+            "expected_shape": theory_shape(p)}
 
 
 def measure(sim) -> dict:
