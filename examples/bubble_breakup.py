@@ -42,7 +42,7 @@ def figure(run_dir, out):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0].replace("\n", " "))
     ap.add_argument("--resolution", type=int, default=60)
     ap.add_argument("--t-end-star", type=float, default=6.0)
     ap.add_argument("--run", default=None, help="plot this run folder instead of running")

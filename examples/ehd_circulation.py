@@ -43,7 +43,7 @@ def profiles(rd):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0].replace("\n", " "))
     ap.add_argument("runs", nargs="+")
     ap.add_argument("--out", default="ehd_circulation.png")
     ap.add_argument("--scale", choices=("U", "E0"), default="U")

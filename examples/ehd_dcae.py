@@ -42,7 +42,7 @@ def box_limit(met):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0].replace("\n", " "))
     ap.add_argument("runs", nargs="+")
     ap.add_argument("--out", default="ehd_dcae.png")
     args = ap.parse_args(argv)

@@ -21,7 +21,7 @@ from sphehd import plotting  # noqa: E402
 
 
 def main():
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0].replace("\n", " "))
     ap.add_argument("runs", nargs="+")
     ap.add_argument("--out", default="ehd_shapes.png")
     args = ap.parse_args()

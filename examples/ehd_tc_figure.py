@@ -34,7 +34,7 @@ def nearest(snaps, t, tol):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0].replace("\n", " "))
     ap.add_argument("runs", nargs="+")
     ap.add_argument("--times", type=float, nargs="+", default=[0.0, 1.0, 2.0, 3.0, 4.0])
     ap.add_argument("--out", default="ehd_tc.png")

@@ -81,7 +81,7 @@ def _with_traction(A, T):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0].replace("\n", " "))
     ap.add_argument("--normal", type=float, default=0.0, help="A of A cos 2 theta (N/m^2)")
     ap.add_argument("--tangential", type=float, default=0.0, help="T of T sin 2 theta (N/m^2)")
     ap.add_argument("--resolution", type=int, default=80)

@@ -27,7 +27,7 @@ def one(args):
 
 
 def main():
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0].replace("\n", " "))
     ap.add_argument("--capillary-times", type=float, default=5.0)
     ap.add_argument("--jobs", type=int, default=1)
     ap.add_argument("--json", default=None)

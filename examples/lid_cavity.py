@@ -21,7 +21,7 @@ from sphehd.output import write_json, write_series_csv  # noqa: E402
 
 
 def main():
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0].replace("\n", " "))
     ap.add_argument("--resolution", type=int, default=40)
     ap.add_argument("--out", default="runs/lid_cavity-example")
     args = ap.parse_args()
@@ -45,7 +45,7 @@ def main():
     fig.tight_layout()
     fig.savefig(out / "centreline.png", dpi=100)
     tol = lid_cavity.TOLERANCES[0]
-    print(f"max |u - u_Ghia| / U = {m['max_dev_ghia']:.4f} (bound {tol.bound} {tol.at}); "
+    print(f"max |u - u_Ghia| / U = {m['max_dev_ghia']:.4f} (bound {tol.bound} at {tol.at_text()}); "
           f"steady: {m['steady']} at t = {sim.model.time:.2f} s; "
           f"{sim.model.step_count} steps in {sim.wall_s:.1f} s")
     print(f"outputs in {out}")

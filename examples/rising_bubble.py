@@ -6,7 +6,7 @@
 
 With ``--runs`` it plots existing run folders (``sphehd run hysing --out DIR``) instead of
 running. The benchmark values (TP2D / FreeLIFE / MooNMD) are marked; a Basilisk series is
-drawn when ``--reference`` points to shared/reference/hysing_tc1_basilisk_h128.csv.
+drawn from the shipped series ``sphehd.data`` (or ``--reference FILE``).
 """
 import argparse
 from pathlib import Path
@@ -18,17 +18,18 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 import sphehd  # noqa: E402
+from sphehd import data  # noqa: E402
 from sphehd.cases.hysing import smooth  # noqa: E402
 from sphehd.numerics import non_default  # noqa: E402
 from sphehd.runner import run_case  # noqa: E402
 
 
 def main():
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0].replace("\n", " "))
     ap.add_argument("--resolution", type=int, default=40)
     ap.add_argument("--runs", nargs="*", default=None)
-    ap.add_argument("--reference", default=str(Path(__file__).resolve().parents[2] / "shared"
-                                              / "reference" / "hysing_tc1_basilisk_h128.csv"))
+    ap.add_argument("--reference", default=None,
+                    help="Basilisk CSV (default: sphehd.data's hysing_tc1_basilisk_h128)")
     ap.add_argument("--out", default="hysing_tc1.png")
     args = ap.parse_args()
     runs = args.runs
@@ -37,8 +38,10 @@ def main():
         run_case("hysing", {"resolution": args.resolution}, out=out, overwrite=True)
         runs = [out]
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(9, 3.4))
-    if Path(args.reference).exists():
-        ref = np.genfromtxt(args.reference, delimiter=",", comments="#")
+    ref_path = Path(args.reference) if args.reference else \
+        data.path("hysing_tc1_basilisk_h128")
+    if ref_path.exists():
+        ref = np.genfromtxt(ref_path, delimiter=",", comments="#")
         a1.plot(ref[:, 0], ref[:, 2], "k-", lw=0.8, label="Basilisk h = 1/128")
         a2.plot(ref[:, 0], smooth(ref[:, 0], ref[:, 3]), "k-", lw=0.8)
     for rd in runs:

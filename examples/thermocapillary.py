@@ -1,10 +1,9 @@
-"""Thermocapillary migration (SPEC V7): U/U_r against t/t_r beside the Basilisk reference.
+"""Thermocapillary migration (Ma & Bothe 2011 setup): U/U_r against t/t_r beside the Basilisk reference.
 
     python examples/thermocapillary.py                        # resolution 48 (a few minutes)
     python examples/thermocapillary.py --runs runs/tc-48 runs/tc-64 --out tc.png
 """
 import argparse
-from pathlib import Path
 
 import matplotlib
 
@@ -12,15 +11,13 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 import sphehd  # noqa: E402
-from sphehd import plotting  # noqa: E402
+from sphehd import data  # noqa: E402
 from sphehd.runner import run_case  # noqa: E402
 
-REF = Path(__file__).resolve().parents[2] / "shared" / "reference" / \
-    "tc_migration_box4a_basilisk_ah64.csv"
 
 
 def main():
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0].replace("\n", " "))
     ap.add_argument("--resolution", type=int, default=48)
     ap.add_argument("--runs", nargs="*", default=None)
     ap.add_argument("--out", default="tc_migration.png")
@@ -31,9 +28,8 @@ def main():
         run_case("tc_migration", {"resolution": args.resolution}, out=out, overwrite=True)
         runs = [out]
     fig, ax = plt.subplots(figsize=(5.5, 3.6))
-    if REF.exists():
-        r = plotting.read_reference(REF)
-        ax.plot(r[:, 0], r[:, 1], "k-", lw=0.8, label="Basilisk, a/h = 64")
+    r = data.load("tc_migration_box4a_basilisk_ah64")
+    ax.plot(r[:, 0], r[:, 1], "k-", lw=0.8, label="Basilisk, a/h = 64")
     for rd in runs:
         run = sphehd.load(rd)
         s, met = run["series"], run["metrics"]
