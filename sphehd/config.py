@@ -38,6 +38,8 @@ def write_case_file(path, case, params: dict):
     from .output import atomic_write_bytes
     lines = [f'case = "{case}"', "", "[params]"]
     for k, v in params.items():
+        if v is None:
+            continue          # unset: the parameter's default (TOML has no null)
         if isinstance(v, bool):
             lines.append(f"{k} = {'true' if v else 'false'}")
         elif isinstance(v, (int, float)):

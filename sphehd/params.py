@@ -27,6 +27,7 @@ class Spec:
     high_open: bool = False
     choices: tuple | None = None
     doc: str = ""
+    kind: type | None = None   # the type of a parameter whose default is None
 
     def describe(self):
         if self.choices is not None:
@@ -39,10 +40,15 @@ class Spec:
 
 
 def param(default, unit="", low=None, high=None, low_open=False, high_open=False,
-          choices=None, doc=""):
-    """A dataclass field carrying its :class:`Spec`."""
+          choices=None, doc="", kind=None):
+    """A dataclass field carrying its :class:`Spec`. A parameter that may be left unset
+    (it then falls back to a preset) has ``default=None`` and names its ``kind``; it reads
+    ``None``, ``"none"`` or ``"preset"`` as unset, and any other value as ``kind``."""
+    if default is None and kind is None:
+        raise TypeError("a parameter with default None needs its kind")
     spec = Spec(unit=unit, low=low, high=high, low_open=low_open, high_open=high_open,
-                choices=tuple(choices) if choices is not None else None, doc=doc)
+                choices=tuple(choices) if choices is not None else None, doc=doc,
+                kind=kind)
     return dataclasses.field(default=default, metadata={"spec": spec})
 
 
@@ -50,7 +56,14 @@ def specs(cls) -> dict:
     return {f.name: (f, f.metadata.get("spec", Spec())) for f in dataclasses.fields(cls)}
 
 
-def _convert(name, value, default):
+UNSET = ("", "none", "preset")
+
+
+def _convert(name, value, default, kind=None):
+    if default is None:
+        if value is None or (isinstance(value, str) and value.strip().lower() in UNSET):
+            return None
+        return _convert(name, value, kind(0))
     kind = type(default)
     try:
         if kind is bool:
@@ -95,6 +108,8 @@ def _convert(name, value, default):
 
 
 def check(name, value, spec: Spec):
+    if value is None and spec.kind is not None:
+        return
     if spec.choices is not None:
         if value not in spec.choices:
             raise ConfigError(f"parameter {name!r} = {value!r} is not allowed; "
@@ -130,7 +145,7 @@ def resolve(cls, overrides: dict | None = None):
         if key not in table:
             raise unknown_key(key, table)
         f, spec = table[key]
-        kw[key] = _convert(key, value, f.default)
+        kw[key] = _convert(key, value, f.default, spec.kind)
     obj = cls(**kw)
     for key, (f, spec) in table.items():
         check(key, getattr(obj, key), spec)

@@ -50,6 +50,8 @@ def test_out_of_range_values_name_the_parameter(case):
     for name, (f, spec) in specs(mod.Params).items():
         if spec.choices is not None:
             bad = ["no-such-choice"] if isinstance(f.default, str) else []
+        elif f.default is None:
+            bad = _outside_values(spec) + [float("nan")]
         elif isinstance(f.default, bool) or not isinstance(f.default, (int, float)):
             bad = []
         else:
@@ -69,6 +71,11 @@ def test_out_of_range_values_name_the_parameter(case):
 
 def _inside(name, f, spec):
     d = f.default
+    if d is None:        # unset (a preset's value) or a value of the parameter's kind
+        lo = spec.low if spec.low is not None else -10.0
+        lo = lo + 1e-3 if spec.low_open or lo == 0 else lo
+        return st.one_of(st.none(), st.floats(min_value=lo, max_value=max(10.0, 10 * lo),
+                                               allow_nan=False, allow_infinity=False))
     if spec.choices is not None:
         return st.sampled_from(spec.choices)
     if isinstance(d, bool):
@@ -159,3 +166,19 @@ def test_column_height_off_the_lattice_is_a_named_error():
     with pytest.raises(ConfigError, match="'H'.*'width'.*whole number"):
         resolve(mod.Params, {"width": 4 / 3, "resolution": 10})
     resolve(mod.Params, {"width": 0.5, "H": 1.0, "resolution": 10})
+
+
+def test_unset_material_values_fall_back_to_the_preset_and_zero_is_honoured():
+    """ehd_drop's material values are unset (None) by default and take the preset's; a
+    value given, zero included, is used or rejected with a named error, never replaced."""
+    from sphehd.cases import ehd_drop
+    mod = get_case("ehd_drop")
+    p = resolve(mod.Params, {})
+    assert p.cond_b is None and ehd_drop.materials(p)[3] == 20.0
+    assert resolve(mod.Params, {"cond_b": "preset"}).cond_b is None
+    with pytest.raises(ConfigError, match="'cond_b' = 0.0 S/m.*mode=perfect"):
+        resolve(mod.Params, {"cond_b": 0})
+    perfect = resolve(mod.Params, {"cond_b": 0, "cond_d": 0, "mode": "perfect"})
+    assert ehd_drop.materials(perfect)[1:4:2] == (0.0, 0.0)
+    with pytest.raises(ConfigError, match="'eps_b'"):
+        resolve(mod.Params, {"eps_b": 0})

@@ -12,7 +12,7 @@ Materials: ``preset`` sd1...sd5 sets (eps_d, cond_d, eps_b, cond_b, gamma) of SP
 section 9 (gamma = 1 N/m for SD1-SD4, 3 N/m for SD5); explicit ``eps_d``, ``cond_d``,
 ``eps_b``, ``cond_b``, ``gamma`` (> 0) override the preset (the override is logged), or
 ``S`` and ``R_ratio`` give the drop's values from the bulk ones (giving them together with
-``eps_d``/``cond_d`` is an error). A value of 0 means "from the preset".
+``eps_d``/``cond_d`` is an error). A material value left unset comes from the preset.
 
 ``ramp_periods`` > 0 switches the field on gradually: E0^2 rises linearly over that many
 T2 (the default 0 is the step field of SPEC V3 and Basilisk). Measured on SD1 at 240:
@@ -115,13 +115,20 @@ D_BOUND = {"sd1": 0.07, "sd2": 0.07, "sd3": 0.07, "sd4": 0.15, "sd5": 0.15}
 class Params:
     preset: str = param("sd1", choices=("sd1", "sd2", "sd3", "sd4", "sd5", "none"),
                         doc="material set of SPEC V3 ('none': give all values)")
-    eps_d: float = param(0.0, unit="F/m", low=0.0, doc="drop permittivity (0: preset)")
-    cond_d: float = param(0.0, unit="S/m", low=0.0, doc="drop conductivity (0: preset)")
-    eps_b: float = param(0.0, unit="F/m", low=0.0, doc="bulk permittivity (0: preset)")
-    cond_b: float = param(0.0, unit="S/m", low=0.0, doc="bulk conductivity (0: preset)")
-    S: float = param(0.0, low=0.0, doc="eps_d/eps_b (0: not given)")
-    R_ratio: float = param(0.0, low=0.0, doc="cond_d/cond_b (0: not given)")
-    gamma: float = param(0.0, unit="N/m", low=0.0, doc="surface tension (0: preset)")
+    eps_d: float | None = param(None, unit="F/m", low=0.0, low_open=True, kind=float,
+                                doc="drop permittivity (unset: the preset's)")
+    cond_d: float | None = param(None, unit="S/m", low=0.0, kind=float,
+                                 doc="drop conductivity (unset: the preset's)")
+    eps_b: float | None = param(None, unit="F/m", low=0.0, low_open=True, kind=float,
+                                doc="bulk permittivity (unset: the preset's)")
+    cond_b: float | None = param(None, unit="S/m", low=0.0, kind=float,
+                                 doc="bulk conductivity (unset: the preset's)")
+    S: float | None = param(None, low=0.0, low_open=True, kind=float,
+                            doc="eps_d/eps_b (unset: from eps_d)")
+    R_ratio: float | None = param(None, low=0.0, kind=float,
+                                  doc="cond_d/cond_b (unset: from cond_d)")
+    gamma: float | None = param(None, unit="N/m", low=0.0, low_open=True, kind=float,
+                                doc="surface tension (unset: the preset's)")
     E0: float = param(1.0, unit="V/m", low=0.0, doc="applied field (0: none, a capillary "
                                                      "oscillation test with D0)")
     ramp_periods: float = param(0.0, low=0.0, high=20.0,
@@ -172,20 +179,20 @@ RATIO_RANGE = (1e-6, 1e6)
 def materials(p: Params):
     """(eps_d, cond_d, eps_b, cond_b, gamma, overridden keys) from preset and overrides
     (SPEC 11); ConfigError when the combination is incomplete or contradictory."""
-    base = PRESETS.get(p.preset, (0.0,) * 5)
+    base = PRESETS.get(p.preset, (None,) * 5)
     names = ("eps_d", "cond_d", "eps_b", "cond_b", "gamma")
     vals = dict(zip(names, base))
     overridden = []
     for k in ("eps_b", "cond_b", "gamma"):
-        if getattr(p, k) > 0:
+        if getattr(p, k) is not None:
             vals[k] = getattr(p, k)
             overridden.append(k)
-    ratio = p.S > 0 or p.R_ratio > 0
+    ratio = p.S is not None or p.R_ratio is not None
     if ratio:
-        if not (p.S > 0 and p.R_ratio > 0):
-            raise ConfigError("parameters 'S' and 'R_ratio' go together: give both (> 0) "
+        if p.S is None or p.R_ratio is None:
+            raise ConfigError("parameters 'S' and 'R_ratio' go together: give both "
                               f"or neither (S = {p.S!r}, R_ratio = {p.R_ratio!r})")
-        if p.eps_d > 0 or p.cond_d > 0:
+        if p.eps_d is not None or p.cond_d is not None:
             raise ConfigError("give either 'S' and 'R_ratio' or 'eps_d' and 'cond_d', not "
                               "both (SPEC 11)")
         vals["eps_d"] = p.S * vals["eps_b"]
@@ -193,26 +200,41 @@ def materials(p: Params):
         overridden += ["S", "R_ratio"]
     else:
         for k in ("eps_d", "cond_d"):
-            if getattr(p, k) > 0:
+            if getattr(p, k) is not None:
                 vals[k] = getattr(p, k)
                 overridden.append(k)
-    missing = [k for k in names if vals[k] <= 0]
+    missing = [k for k in names if vals[k] is None]
     if missing:
         raise ConfigError(f"preset {p.preset!r}: parameter(s) {', '.join(missing)} must be "
-                          "given and > 0 (or choose a preset sd1...sd5)")
-    if p.mode == "leaky" and (vals["cond_d"] <= 0 or vals["cond_b"] <= 0):
-        raise ConfigError("conductivities must be > 0 for leaky dielectrics")
+                          "given (or choose a preset sd1...sd5)")
+    if p.mode == "leaky":
+        for k in ("cond_d", "cond_b"):
+            if vals[k] <= 0:
+                raise ConfigError(f"parameter {k!r} = {vals[k]!r} S/m: a leaky dielectric "
+                                  "needs a conductivity > 0; for perfect dielectrics (no "
+                                  "conduction) use mode=perfect")
     # property ratios the linear systems can carry in double precision (the fuzzing drew
     # cond_b = 2e-232 against cond_d = 0.46; the potential matrix then lost its coarse
-    # diagonals to underflow)
-    for a, b, what in (("cond_d", "cond_b", "R = cond_d/cond_b"),
-                       ("eps_d", "eps_b", "S = eps_d/eps_b")):
+    # diagonals to underflow); a perfect dielectric's conductivities do not enter
+    pairs = [("eps_d", "eps_b", "S = eps_d/eps_b")]
+    if p.mode == "leaky":
+        pairs.insert(0, ("cond_d", "cond_b", "R = cond_d/cond_b"))
+    for a, b, what in pairs:
         ratio = vals[a] / vals[b]
         if not (RATIO_RANGE[0] <= ratio <= RATIO_RANGE[1]):
             raise ConfigError(f"parameters {a!r} and {b!r}: {what} = {ratio:.3g} is outside "
                               f"the allowed range [{RATIO_RANGE[0]:g}, {RATIO_RANGE[1]:g}]")
     return (vals["eps_d"], vals["cond_d"], vals["eps_b"], vals["cond_b"], vals["gamma"],
             overridden)
+
+
+def ratios(p: Params):
+    """(S, R, M) of the theory: permittivity, conductivity and viscosity ratios, drop over
+    bulk. A perfect dielectric's field follows the permittivities, so its R is S (no
+    circulation, R - S = 0)."""
+    eps_d, cond_d, eps_b, cond_b, _, _ = materials(p)
+    S = eps_d / eps_b
+    return S, (S if p.mode == "perfect" else cond_d / cond_b), p.mu_d / p.mu_b
 
 
 def _is_pure_preset(p):
@@ -226,7 +248,7 @@ def tolerances(p: Params):
                               {"resolution": 240, "t_end": 300.0, "preset": p.preset},
                               "Basilisk reference, SPEC V3"))
     eps_d, cond_d, eps_b, cond_b, gamma, _ = materials(p)
-    S, R, M = eps_d / eps_b, cond_d / cond_b, p.mu_d / p.mu_b
+    S, R, M = ratios(p)
     if _is_pure_preset(p) and p.preset == "sd1" and p.E0 == 0.5:
         # SPEC V3's small-field check, against the small-deformation theory
         rows.append(Tolerance("D", an.D_2D(S, R, an.ca_e(eps_b, 0.5, p.R_drop, gamma)),
@@ -251,14 +273,14 @@ __doc__ = __doc__.format(TOLERANCES=tolerance_table_doc(TOLERANCES))
 
 def dimensionless(p: Params) -> dict:
     eps_d, cond_d, eps_b, cond_b, gamma, _ = materials(p)
-    S, R = eps_d / eps_b, cond_d / cond_b
+    S, R, _ = ratios(p)
     ca = an.ca_e(eps_b, p.E0, p.R_drop, gamma)
     U = abs(an.circulation_U(eps_b, p.E0, p.R_drop, p.mu_b, S, R, p.mu_d / p.mu_b))
     return {"S": S, "R": R, "M": p.mu_d / p.mu_b, "Ca_E": ca, "D_2D": an.D_2D(S, R, ca),
             "Oh": p.mu_b / np.sqrt(p.rho_b * gamma * p.R_drop),
             "Re_circulation": p.rho_b * U * p.R_drop / p.mu_b,
             "T2": an.capillary_period(p.rho_d, p.rho_b, p.R_drop, gamma),
-            "charge_relaxation_time_b": eps_b / cond_b}
+            "charge_relaxation_time_b": eps_b / cond_b if cond_b > 0 else float("inf")}
 
 
 def surface_u_theta(model, center, a):
@@ -337,7 +359,7 @@ def _profile_metrics(sim, ref) -> dict:
         eps_d, cond_d, eps_b, cond_b, _, _ = materials(p)
         out["tangential_stress_ratio"] = tangential_stress_ratio(
             m.particles.x, f_e, m.particles.vol, center, p.R_drop,
-            eps_b, p.E0, eps_d / eps_b, cond_d / cond_b)
+            eps_b, p.E0, *ratios(p)[:2])
         out["tangential_stress_ratio_box"] = out["tangential_stress_ratio"] \
             / ref["box_tangential_stress_factor"]
     return out
@@ -543,7 +565,7 @@ def oscillation_period(t, D):
 
 def reference(p: Params) -> dict:
     eps_d, cond_d, eps_b, cond_b, gamma, _ = materials(p)
-    S, R, M = eps_d / eps_b, cond_d / cond_b, p.mu_d / p.mu_b
+    S, R, M = ratios(p)
     ca = an.ca_e(eps_b, p.E0, p.R_drop, gamma)
     out = {"D_2D": an.D_2D(S, R, ca), "D_taylor_3d": an.D_taylor_3d(S, R, M, ca),
            "Ca_E": ca, "circulation": an.circulation_direction(S, R),
