@@ -1,10 +1,12 @@
 """Run a case end to end: resolve parameters, build, run, measure, write the outputs.
 
-Outputs (SPEC 11) in the run folder (default ``runs/CASE-YYYYmmdd-HHMMSS``; an existing
-non-empty folder is refused unless ``overwrite``): ``metrics.json`` (scalars and strings:
-case, version, params, numerics, metrics, reference, tolerances, checks, status, steady,
-n_particles, steps, sim_time, wall_s, reference_length, dx), ``series.csv`` and
-``params.json``.
+Outputs in the run folder (default ``runs/CASE-YYYYmmdd-HHMMSS``; an existing non-empty
+folder is refused unless ``overwrite``; docs/guide.md lists every file): ``metrics.json``
+(scalars and strings: case, version, params, numerics, metrics, reference, tolerances,
+status, steady, n_particles, steps, sim_time, wall_s, reference_length, dx),
+``series.csv``, ``params.json`` (the case and its non-default parameters) and ``run.json`` (the one
+resolved record of a run: case, every case and numerical parameter, the output settings,
+version, command, machine and threads).
 """
 from __future__ import annotations
 
@@ -12,6 +14,7 @@ import dataclasses
 import datetime
 import json
 import logging
+import os
 import platform
 import sys
 import time
@@ -122,10 +125,20 @@ def run_case(case, overrides=None, out=None, overwrite=False, quiet=False, write
     if write:
         resolved = {**as_dict(params), **non_default(as_dict(numerics))}
         write_json(outdir / "params.json", {"case": case, **resolved})
-        write_json(outdir / "run.json", meta)
+        write_json(outdir / "run.json", {**meta, **provenance()})
         write_case_file(outdir / "case.toml", case, resolved)
     _attach(sim, outdir, meta, quiet=quiet, mod=mod, params=params)
     return _finish(mod, case, sim, params, numerics, outdir, meta, t0, quiet, write)
+
+
+def provenance() -> dict:
+    """Version, command, machine and threads of this process (``run.json``)."""
+    import numba
+    return {"version": __version__, "command": " ".join(sys.argv),
+            "python": platform.python_version(), "platform": platform.platform(),
+            "machine": platform.machine(), "cpu_count": os.cpu_count(),
+            "numba": numba.__version__, "threads": numba.get_num_threads(),
+            "started": datetime.datetime.now().isoformat(timespec="seconds")}
 
 
 class _Progress:
