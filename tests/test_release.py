@@ -36,6 +36,15 @@ def test_a_plain_run_writes_vtk_snapshots_and_a_final_checkpoint(laplace_run):
     assert (laplace_run / "checkpoint.npz").is_file()
 
 
+def test_snapshot_dt_0_writes_only_the_final_state(tmp_path):
+    out = tmp_path / "run"
+    assert main(["run", "hydrostatic", "--set", "resolution=12", "--set", "t_end=0.05",
+                 "--snapshot-dt", "0", "--out", str(out), "--quiet"]) == 0
+    steps = json.loads((out / "metrics.json").read_text())["steps"]
+    assert [f.name for f in (out / "vtk").glob("*.vtu")] == [f"snap_{steps:07d}.vtu"]
+    assert (out / "run.pvd").read_text().count("<DataSet") == 1
+
+
 def test_a_finished_run_resumes_to_a_later_end_time(laplace_run):
     steps = json.loads((laplace_run / "metrics.json").read_text())["steps"]
     assert main(["resume", str(laplace_run), "--t-end", "0.03", "--quiet"]) == 0
