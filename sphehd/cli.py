@@ -137,7 +137,7 @@ def main(argv=None):
     tier.add_argument("--quick", dest="tier", action="store_const", const="quick",
                       help="the CI sizes, minutes (the default)")
     tier.add_argument("--standard", dest="tier", action="store_const", const="standard",
-                      help="every SPEC row at a moderate resolution, <= 45 min on 2 cores")
+                      help="every validation case at a moderate resolution, <= 45 min on 2 cores")
     tier.add_argument("--full", dest="tier", action="store_const", const="full",
                       help="every bound at its stated resolution, hours; resumes")
     va.add_argument("--cases", default=None, help="comma-separated subset of case names")

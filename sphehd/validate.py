@@ -1,14 +1,14 @@
 """The validation gate: run a tier of validation runs, judge them, write a report.
 
     sphehd validate --quick      # CI: small sizes, minutes; regression checks decide
-    sphehd validate --standard   # every SPEC row at a moderate resolution, <= 45 min
+    sphehd validate --standard   # every validation case at a moderate resolution, <= 45 min
     sphehd validate --full       # every bound at the resolution it is stated at (hours;
                                  # resumes: a complete run folder is not run again)
 
-Two kinds of check, never mixed up (SPEC 12):
+Two kinds of check, never mixed up (docs/validation.md):
 
 - a *validation* check compares a metric with an independent reference (theory, benchmark,
-  Basilisk data) within the tolerance SPEC states, and is judged only at the resolution and
+  Basilisk data) within its stated tolerance, and is judged only at the resolution and
   parameters it is stated at (the case's tolerance table, :class:`~sphehd.cases._common.
   Tolerance`); elsewhere it is shown as NOT JUDGED, never as FAIL;
 - a *regression* check compares a metric with the value measured at a named commit
@@ -37,9 +37,13 @@ from pathlib import Path
 import numpy as np
 
 from . import __version__
+from . import data
+from .cases import get_case
+from .output import atomic_write_bytes
+from .runner import run_case
 
 PERTURBATION = 1e-9          # of dx, for the regression noise
-NOISE_FACTOR = 1.5           # SPEC 12: a regression margin is at most 1.5x its noise
+NOISE_FACTOR = 1.5           # a regression margin is at most 1.5x its measured noise
 RECORD = Path(__file__).resolve().parent / "data" / "regression.json"
 
 
@@ -174,7 +178,6 @@ REFERENCE_CURVES = {
 
 
 def _reference_curve(run):
-    from . import data
     if run.case == "ehd_drop" and run.params.get("E0", 1.0) == 1.0:
         name = f"ehd_drop_{run.params.get('preset', 'sd1')}_basilisk_64cells"
         if name in data.names():
@@ -258,7 +261,6 @@ def _complete(folder, run):
 
 def execute(run, folder, resume=False, setup=None, write=True):
     """Run ``run`` into ``folder``; return (metrics.json dict, series dict, wall s, resumed)."""
-    from .runner import run_case
     if resume:
         done = _complete(folder, run)
         if done is not None:
@@ -281,7 +283,6 @@ def run_validation(out, tier="quick", cases=None, resume=None, record=RECORD, fi
     """Run ``tier`` (quick, standard or full) into ``out``; write report.md / report.html
     and the figures; return the report rows. ``cases`` limits the runs to these case
     names; ``resume`` (default: True for full) keeps complete run folders."""
-    from .cases import get_case
     if tier not in TIERS:
         raise ValueError(f"tier {tier!r} not in {sorted(TIERS)}")
     resume = (tier == "full") if resume is None else resume
@@ -461,7 +462,6 @@ def _img(path, base):
 def write_report(out, tier, rows, studies):
     """``report.md`` (figures as files under ``figures/``) and a self-contained
     ``report.html`` (figures embedded)."""
-    from .output import atomic_write_bytes
     out = Path(out)
     stamp = datetime.datetime.now().strftime("%Y-%m-%d %H:%M")
     counts, bad = verdicts(rows)
