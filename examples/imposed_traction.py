@@ -30,12 +30,13 @@ import numpy as np
 import sphehd
 from sphehd import diagnostics as dg
 from sphehd.cases import ehd_drop
+from sphehd.physics.base import Term
 from sphehd.physics.surface_tension import csf_balanced
 from sphehd.cli import _parse_sets
 from sphehd.runner import run_case, split_overrides
 
 
-class ImposedTraction:
+class ImposedTraction(Term):
     """Interface force of an imposed normal (A cos 2 theta) and tangential
     (T sin 2 theta) traction about the centre ``c``."""
     name = "imposed_traction"
@@ -60,9 +61,6 @@ class ImposedTraction:
                 / model.particles.rho[:, None]
         return out
 
-    def max_dt(self, model):
-        return np.inf, "imposed_traction"
-
 
 @contextlib.contextmanager
 def _with_traction(A, T):
@@ -71,7 +69,7 @@ def _with_traction(A, T):
 
     def build(p, numerics=None):
         sim = orig(p, numerics)
-        sim.model.terms.append(ImposedTraction(A, T, sim.center))
+        sim.model.terms.append(ImposedTraction(A, T, sim.case_data["center"]))
         return sim
     ehd_drop.build = build
     try:

@@ -24,6 +24,10 @@ import time
 
 import numpy as np
 
+from .cases import get_case
+from .output import atomic_write_bytes
+from .params import ConfigError, resolve
+
 
 def machine():
     import numba
@@ -63,8 +67,6 @@ def _peak_rss_bytes():
 
 
 def time_size(n_target, steps, repeats, case="taylor_green"):
-    from .cases import get_case
-    from .params import resolve
     mod = get_case(case)
     res = max(16, int(round(np.sqrt(n_target))))
     rss0 = _rss_bytes()
@@ -177,7 +179,6 @@ def peer_pysph(sizes=(10000, 40000), steps=20, repeats=3, threads=(1, 2), python
     peer_dir = _default_peer_dir() if peer_dir is None else peer_dir
     python = python or os.environ.get("SPHEHD_PYSPH_PYTHON") or \
         os.path.join(str(peer_dir), ".venv", "bin", "python")
-    from .params import ConfigError
     if not os.path.exists(os.path.join(str(peer_dir), "run_case.py")):
         raise ConfigError(f"--peer-dir: PySPH peer scripts (run_case.py) not found in "
                           f"{peer_dir} (set --peer-dir or SPHEHD_PYSPH_DIR)")
@@ -322,7 +323,6 @@ def main(sizes=(10000, 40000, 160000), steps=5, repeats=3, json_path=None,
         with open(compare_path) as f:
             print(compare(result, json.load(f)))
     if json_path:
-        from .output import atomic_write_bytes
         atomic_write_bytes(json_path, (text + "\n").encode())
     if plot_path:
         plot_scaling(result, plot_path)

@@ -209,11 +209,8 @@ class Ghosts:
         self.walk(x[self.src], visit)
         return sign, offset
 
-    def vector_map(self, x, bcs: dict, normal_even=False):
-        """(sign, offset) of shape (ng, dim) for the velocity with per-side ``VelocityBC``s.
-
-        ``normal_even=True`` mirrors the wall-normal component as Neumann (even) instead of
-        Dirichlet; the PPE source uses it (see :mod:`sphehd.physics.pressure`)."""
+    def vector_map(self, x, bcs: dict):
+        """(sign, offset) of shape (ng, dim) for the velocity with per-side ``VelocityBC``s."""
         dim = self.box.dim
         sign = np.ones((self.ng, dim))
         offset = np.zeros((self.ng, dim))
@@ -232,8 +229,6 @@ class Ghosts:
                 raise ValueError(f"side {side}: velocity boundary kind {bc.kind!r} not in "
                                  "('no_slip', 'free_slip')")
             for c in comps:
-                if normal_even and c == d:
-                    continue
                 sign[mask, c] *= -1.0
                 offset[mask, c] = 2.0 * uw[c] - offset[mask, c]
 

@@ -1,12 +1,13 @@
 """Checkpoint and restart.
 
 A checkpoint holds everything the next steps depend on, so a resumed run gives bitwise
-the same particle arrays as the uninterrupted one (SPEC 12): the particle arrays, the
-model clock, the PPE solver state (warm-start vector, AMG hierarchy age and the matrix it
-was built from, so the same hierarchy is rebuilt), each term's state (its solvers', and
-what else a later step reads: :meth:`sphehd.model.Model.state`), the simulation's blow-up
-watch (:meth:`sphehd.simulation.Simulation.state`), the callbacks' next due times and the
-recorded series. It is written atomically (temporary file, then ``os.replace``): the
+the same particle arrays as the uninterrupted one (SPEC 12): it is the union of each
+object's state (DESIGN principle 14): the particle arrays; the model's
+(:meth:`sphehd.model.Model.state`: the clock, the PPE solver's warm start and AMG
+hierarchy, and each term's ``state()``: its solvers', the re-lay under way, what else a
+later step reads); the simulation's blow-up watch
+(:meth:`sphehd.simulation.Simulation.state`), the callbacks' next due times, the
+recorded series and contours. It is written atomically (temporary file, then ``os.replace``): the
 previous checkpoint stays readable until the new one is complete.
 """
 from __future__ import annotations
@@ -33,7 +34,7 @@ def write_checkpoint(sim, path, meta: dict):
         arrays["s_" + k] = np.asarray(v, dtype=np.float64)
     for k, v in sim.state().items():
         arrays["sim_" + k] = np.asarray(v)
-    if getattr(sim, "contours", None) is not None:
+    if sim.contours is not None:
         arrays.update(contour_arrays(sim.contours))
     meta = dict(meta, callbacks_next_time=[cb.next_time for cb in sim.callbacks],
                 series_keys=list(sim.series))

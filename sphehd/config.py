@@ -12,6 +12,7 @@ from __future__ import annotations
 import tomllib
 from pathlib import Path
 
+from .output import atomic_write_bytes
 from .params import ConfigError
 
 
@@ -35,7 +36,6 @@ def read_case_file(path):
 
 def write_case_file(path, case, params: dict):
     """Write a case file that ``read_case_file`` (and ``sphehd run --config``) accepts."""
-    from .output import atomic_write_bytes
     lines = [f'case = "{case}"', "", "[params]"]
     for k, v in params.items():
         if v is None:

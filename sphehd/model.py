@@ -18,7 +18,9 @@ from .linalg import LinearSolver
 from .materials import Fluid, property_array
 from .numerics import Numerics
 from .operators import max_norm
+from .physics.base import Term
 from .state import Particles
+from .timestepping import StepInfo, prepare, projection_step
 
 
 @dataclass
@@ -37,16 +39,6 @@ class FieldBCs:
         return s
 
 
-@dataclass
-class StepInfo:
-    step: int
-    t: float
-    dt: float
-    limiter: str
-    solves: list
-    max_speed: float
-
-
 class Model:
     """An ISPH model.
 
@@ -58,21 +50,48 @@ class Model:
         Initial particle spacing; h = numerics.h_over_dx * dx.
     fluids : list of Fluid
         Fluid of each phase index.
-    terms : list
-        Momentum terms (objects with ``acceleration`` and ``max_dt``).
+    terms : list of Term
+        The physics terms (:class:`sphehd.physics.base.Term`); the step calls their hooks
+        in its fixed order.
     bcs : FieldBCs
     numerics : Numerics
+    geometry : Term or None
+        The interface geometry term of a two-phase model
+        (:class:`sphehd.physics.interface.InterfaceGeometry`); it goes first in ``terms``.
     """
+
+    __slots__ = (
+        "particles",    # Particles: the state (struct of arrays)
+        "box",          # Box
+        "dx",           # initial particle spacing
+        "fluids",       # list of Fluid, by phase index
+        "terms",        # list of Term, in the order their hooks are called within a stage
+        "bcs",          # FieldBCs
+        "numerics",     # Numerics
+        "kind",         # kernel code (kernels.KERNEL_CODES)
+        "h",            # smoothing length
+        "rc",           # kernel support radius
+        "dim",          # number of dimensions
+        "w0",           # W(0) of the kernel
+        "time",         # model clock [s]
+        "step_count",   # steps taken
+        "timings",      # stage name -> wall seconds
+        "workspace",    # reusable neighbour-list buffers
+        "ppe",          # LinearSolver of the pressure Poisson equation
+        "last_info",    # StepInfo of the last step, or None
+        "ctx",          # StepContext of the last step (or of the construction)
+        "rho_bar0",     # phase index -> mean density at t = 0
+        "_props",       # property name -> per-particle array (cache)
+    )
 
     def __init__(self, particles: Particles, box: Box, dx: float, fluids, terms=(),
                  bcs: FieldBCs | None = None, numerics: Numerics | None = None,
-                 geometry=None):
+                 geometry: Term | None = None):
         self.particles = particles
         self.box = box
         self.dx = float(dx)
         self.fluids = list(fluids)
-        self.terms = list(terms)
-        self.geometry = geometry          # interface geometry stage (two-phase models)
+        self.terms = ([geometry] if geometry is not None else []) + list(terms)
         self.bcs = bcs or FieldBCs()
         self.numerics = numerics or Numerics()
         self.kind = KERNEL_CODES[self.numerics.kernel]
@@ -82,17 +101,18 @@ class Model:
         self.w0 = kernel_w(self.kind, 0.0, self.h, self.dim)
         self.time = 0.0
         self.step_count = 0
-        for term in self.terms + ([geometry] if geometry is not None else []):
-            check = getattr(term, "check", None)   # configuration errors before any JIT
-            if check is not None:
-                check(self)
-        self.timings: dict = {}
-        self.workspace: dict = {}      # reusable neighbour-list buffers
-        self.ppe = LinearSolver("ppe", method=self.numerics.ppe_method, amg=self.numerics.amg,
+        for term in self.terms:      # configuration errors before any JIT
+            term.check(self)
+        self.timings = {}
+        self.workspace = {}
+        # CG: the V-scaled PPE matrix is symmetric positive semi-definite (BiCGStab broke
+        # down on the singular all-Neumann systems)
+        self.ppe = LinearSolver("ppe", method="cg", amg=self.numerics.amg,
                                 rtol=self.numerics.ppe_rtol,
                                 max_age=self.numerics.amg_max_age, extrapolate=True)
         self.last_info: StepInfo | None = None
         self.ctx = None
+        self.rho_bar0 = {}
         self._props = {}
         self.set_masses()
 
@@ -106,7 +126,6 @@ class Model:
     def set_masses(self):
         """Mass per phase so that the initial density from positions is the phase's rho
         on average (Hu & Adams 2006: each phase keeps its own particle mass)."""
-        from .timestepping import prepare
         ctx = prepare(self)
         sumw = 1.0 / self.particles.vol
         m = np.empty(self.particles.n)
@@ -132,7 +151,9 @@ class Model:
                    self.bcs.wall_speed())
         bounds = [(num.cfl * self.h / vmax if vmax > 0 else np.inf, "cfl")]
         for t in self.terms:
-            bounds.append(t.max_dt(self))
+            b = t.max_dt(self)
+            if b is not None:
+                bounds.append(b)
         if num.dt_max > 0:
             bounds.append((num.dt_max, "dt_max"))
         dt, name = min(bounds, key=lambda b: b[0])
@@ -141,7 +162,6 @@ class Model:
         return dt, name
 
     def step(self, dt=None, limiter=None):
-        from .timestepping import projection_step
         if dt is None:
             dt, limiter = self.stable_dt()
         return projection_step(self, dt, limiter or "given")
@@ -152,22 +172,30 @@ class Model:
         yield
         self.timings[stage] = self.timings.get(stage, 0.0) + time.perf_counter() - t0
 
+    # -- the last good state (the blow-up guard of the simulation) ----------------------
+    def save_point(self):
+        """Copies of the particle arrays and the clock, for :meth:`restore_point`."""
+        return ({k: a.copy() for k, a in self.particles.arrays().items()}, self.time,
+                self.step_count)
+
+    def restore_point(self, point) -> None:
+        """Put back the particles and the clock of :meth:`save_point`. A term whose state
+        follows the step count (:class:`sphehd.physics.relay.Relay`) follows them."""
+        arrays, self.time, self.step_count = point
+        self.particles = Particles.from_arrays(arrays)
+        self._props = {}
+
     # -- checkpoint state ----------------------------------------------------------------
     def state(self) -> dict:
         """Everything the next steps read besides the particle arrays: the clock, the
-        phases' reference densities, the PPE solver, a gradual re-lay under way and each
-        term's state (:func:`_term_state`, keys ``term_<name>_``)."""
+        phases' reference densities, the PPE solver and each term's ``state()`` (keys
+        ``term_<name>_<key>``)."""
         st = {"time": self.time, "step_count": self.step_count,
               "rho_bar0": np.array([self.rho_bar0.get(k, np.nan) for k in range(len(self.fluids))])}
         for k, v in self.ppe.state().items():
             st["ppe_" + k] = v
-        rs = getattr(self, "relay_shift", None)
-        if rs is not None and rs.steps_left > 0:
-            st["relay_offset"] = rs.offset
-            st["relay_steps"] = rs.steps
-            st["relay_steps_left"] = rs.steps_left
         for term in self.terms:
-            for k, v in _term_state(term).items():
+            for k, v in term.state().items():
                 st[f"term_{term.name}_{k}"] = v
         return st
 
@@ -178,34 +206,11 @@ class Model:
             self.rho_bar0 = {k: float(v) for k, v in enumerate(np.asarray(st["rho_bar0"]))
                              if np.isfinite(v)}
         self.ppe.set_state({k[4:]: v for k, v in st.items() if k.startswith("ppe_")})
-        if "relay_offset" in st:
-            from .physics.relay import GradualRelay
-            self.relay_shift = GradualRelay(st["relay_offset"], int(st["relay_steps"]),
-                                            int(st["relay_steps_left"]))
         for term in self.terms:
             pre = f"term_{term.name}_"
             sub = {k[len(pre):]: v for k, v in st.items() if k.startswith(pre)}
             if sub:
-                _set_term_state(term, sub)
-
-
-def _term_state(term) -> dict:
-    """What ``term`` carries across steps: its ``state()`` (a term that owns more than one
-    solver, or other values a later step reads, defines ``state`` / ``set_state``), else
-    the state of its ``solver`` (warm start and AMG hierarchy), else nothing."""
-    own = getattr(term, "state", None)
-    if own is not None:
-        return own()
-    solver = getattr(term, "solver", None)
-    return solver.state() if solver is not None else {}
-
-
-def _set_term_state(term, st: dict) -> None:
-    own = getattr(term, "set_state", None)
-    if own is not None:
-        own(st)
-    elif getattr(term, "solver", None) is not None:
-        term.solver.set_state(st)
+                term.set_state(sub)
 
 
 __all__ = ["Model", "FieldBCs", "StepInfo", "Fluid", "Box", "ScalarBC", "VelocityBC"]

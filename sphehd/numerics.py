@@ -28,10 +28,6 @@ class Numerics:
     # p error agree with 1e-6 to 5+ digits (hydrostatic 2.2e-5 even at 1e-4); one CG
     # iteration fewer per step.
     ppe_rtol: float = param(1e-5, low=1e-14, high=1e-2, doc="PPE relative tolerance")
-    ppe_method: str = param("cg", choices=("bicgstab", "cg"),
-                            doc="PPE Krylov method (the scaled PPE matrix is symmetric "
-                                "positive semi-definite, so CG applies; BiCGStab broke down "
-                                "on the singular all-Neumann systems)")
     amg: str = param("rs", choices=("sa", "rs"), doc="AMG: smoothed aggregation or Ruge-Stuben")
     amg_max_age: int = param(200, low=1, high=100000,
                              doc="rebuild the AMG hierarchy after N solves at the latest")
@@ -48,28 +44,23 @@ class Numerics:
                               doc="weight of the per-particle density-invariant source for "
                                   "errors beyond void_threshold")
     void_threshold: float = param(0.5, low=0.0, high=1.0, doc="dead band of void_relax")
-    interface_shift_band: str = param("contact", choices=("reliable", "contact", "none"),
-                                      doc="where shifting is made tangential (shifting.py; "
-                                          "'none': nowhere, a study option)")
     interface_contact: float = param(1.5, low=0.5, high=6.0,
-                                     doc="contact distance in dx for interface_shift_band")
+                                     doc="shifting is tangential for the particles with one "
+                                         "of the other phase within this distance in dx "
+                                         "(physics/shifting.py)")
     # "corrected" by default: "boundary" (2D) halves the EHD drops' deformation at
     # E0 = 1 and 0.5 (docs/decisions.md)
     curvature: str = param("corrected", choices=("adami", "corrected", "boundary"),
                            doc="curvature form: of the colour gradient's normals, or of the "
                                "phase boundary ('boundary', 2D; physics/interface.py)")
-    curvature_smoothing: bool = param(False, doc="delta-weighted Shepard average of kappa "
-                                                 "(does not cure the Hysing instability at "
-                                                 "resolution 48; off)")
     viscous_form: str = param("full", choices=("hu_adams", "full", "full_weighted"),
                               doc="viscous term: div(mu grad v) or div(mu (grad v + grad v^T))")
     electric_force: str = param("balanced", choices=("balanced", "stress", "traction"),
                                 doc="Maxwell-stress divergence form (physics/electric.py)")
-    electric_gradient: str = param("phase_normal", choices=("full", "phase", "phase_normal"),
+    electric_gradient: str = param("phase_normal", choices=("full", "phase_normal"),
                                    doc="E = -grad phi at the interface: over all neighbours, "
-                                       "one-sided over the row's own phase, or one-sided "
-                                       "in its normal component only (the default; 2D; "
-                                       "physics/electric.py)")
+                                       "or one-sided over the row's own phase in its normal "
+                                       "component (the default; 2D; physics/electric.py)")
     potential_operator: str = param("harmonic", choices=("harmonic", "ghost_fluid"),
                                     doc="div(cond grad phi) across the interface: pair "
                                         "Laplacian with the harmonic mean, or the ghost-"
@@ -85,10 +76,6 @@ class Numerics:
                                      "1 backward Euler, 0.5 Crank-Nicolson")
     heat_implicit: bool = param(False, doc="backward-Euler heat conduction (no thermal "
                                            "time-step bound; physics/heat.py)")
-    wall_projection: str = param("adjoint", choices=("adjoint", "consistent"),
-                                 doc="Neumann-pressure walls: reflected source velocity and "
-                                     "hydrostatic pressure ghosts, or the projection-"
-                                     "consistent ghost pressure (physics/pressure.py)")
     grad_correction: bool = param(True, doc="Bonet-Lok correction of the pressure gradient "
                                             "and of the PPE source divergence")
 

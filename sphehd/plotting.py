@@ -18,10 +18,10 @@ from pathlib import Path
 import numpy as np
 
 from .diagnostics import shepard_at
+from .output import load, snapshot_arrays
 
 
 def from_model(model) -> dict:
-    from .output import snapshot_arrays
     snap = dict(snapshot_arrays(model))
     snap["time"] = model.time
     return snap
@@ -136,7 +136,6 @@ def animate(run_dir, out=None, field="p", fps=10, interface=True, dpi=90):
     import matplotlib.pyplot as plt
     from matplotlib import animation
 
-    from .output import load
     run = load(run_dir)
     snaps = run["snapshots"]
     if not snaps:

@@ -21,6 +21,7 @@ import time
 from pathlib import Path
 
 from . import __version__
+from . import diagnostics as dg
 from .cases import get_case
 from .errors import SimulationError, SolverError
 from .numerics import NUMERICS_KEYS, Numerics, non_default
@@ -28,7 +29,7 @@ from .config import write_case_file
 from .checkpoint import checkpoint_path, read_meta, restore, write_checkpoint
 from .output import (SnapshotWriter, write_contours, write_final_snapshot, write_json,
                      write_series_csv)
-from .params import ConfigError, as_dict, resolve
+from .params import ConfigError, as_dict, resolve, unknown_key
 
 
 def split_overrides(case_mod, overrides: dict):
@@ -41,7 +42,6 @@ def split_overrides(case_mod, overrides: dict):
         elif k in NUMERICS_KEYS:
             nm[k] = v
         else:
-            from .params import unknown_key
             raise unknown_key(k, sorted(case_keys) + list(NUMERICS_KEYS))
     params = resolve(case_mod.Params, cp)
     declared = getattr(case_mod, "numerics_overrides", lambda p: {})(params)
@@ -187,8 +187,8 @@ def _log_header(log, sim, meta, mod, params):
     if callable(dimless):
         log.info("dimensionless numbers: %s", ", ".join(f"{k} = {v:.4g}"
                                                         for k, v in dimless(params).items()))
-    if getattr(sim, "overridden", None):
-        log.info("preset values overridden by: %s", ", ".join(sim.overridden))
+    for note in sim.notes:
+        log.info("%s", note)
     m = sim.model
     log.info("%d particles, dx = %.6g, h = %.6g, t_end = %.6g s", m.particles.n, m.dx, m.h,
              sim.stop_time)
@@ -207,8 +207,6 @@ def _attach(sim, outdir, meta, quiet=True, mod=None, params=None):
         if mod is not None:
             _log_header(log, sim, meta, mod, params)
         every = int(meta.get("log_every", 10))
-
-        from . import diagnostics as dg
         area0 = dg.area(sim.model) if (sim.model.particles.phase == 1).any() else None
         warned = []
 
@@ -235,7 +233,6 @@ def _attach(sim, outdir, meta, quiet=True, mod=None, params=None):
         # series.csv is kept current during long runs (atomic rewrite)
         sim.add_callback(flush_series, every_steps=200, name="series_flush")
         sim.log = log
-    sim.want_progress = not quiet and sys.stderr.isatty()
     if meta["snapshot_every"] or meta["snapshot_dt"]:
         w = SnapshotWriter(outdir, {"case": meta["case"], **meta["params"]}, vtk=meta["vtk"])
         sim.add_callback(w, every_steps=meta["snapshot_every"], every_time=meta["snapshot_dt"],
@@ -274,7 +271,7 @@ def resume_run(run_dir, t_end=None, quiet=False):
                  sim.model.time)
     if t_end is not None:
         sim.stop_time = float(t_end)
-        if getattr(sim, "stop_when", None) is not None and sim.stop_when(sim):
+        if sim.stop_when is not None and sim.stop_when(sim):
             # a run that ended on its criterion (e.g. ehd_drop's steady test) would stop
             # again at once: an explicit --t-end asks for the time, so it runs to it
             sim.log.info("the run had met its stop criterion at t = %.6g s; it continues to "
@@ -286,7 +283,7 @@ def resume_run(run_dir, t_end=None, quiet=False):
 def _finish(mod, case, sim, params, numerics, outdir, meta, t0, quiet, write):
     status, reason = "ok", ""
     interrupted = False
-    if getattr(sim, "want_progress", False):
+    if not quiet and sys.stderr.isatty():
         sim.progress = _Progress(sim, case)
     try:
         sim.run()
@@ -311,7 +308,7 @@ def _finish(mod, case, sim, params, numerics, outdir, meta, t0, quiet, write):
             write_checkpoint(sim, checkpoint_path(outdir), meta)
             reason += f"; checkpoint written, continue with: sphehd resume {outdir}"
     wall = time.perf_counter() - t0
-    log = getattr(sim, "log", None)
+    log = sim.log
     if log is not None:
         log.info("finished: status %s%s; %d steps, t = %.6g s, wall %.1f s", status,
                  f" ({reason})" if reason else "", sim.model.step_count, sim.model.time, wall)
@@ -341,9 +338,9 @@ def _finish(mod, case, sim, params, numerics, outdir, meta, t0, quiet, write):
             writer = SnapshotWriter(outdir, {"case": case, **as_dict(params)}, vtk=True)
             if not writer.entries or writer.entries[-1][0] != model.step_count:
                 writer(sim)
-        if getattr(sim, "contours", None):
+        if sim.contours:
             write_contours(outdir / "contours.npz", sim.contours)
-        for name, table in (getattr(sim, "tables", None) or {}).items():
+        for name, table in sim.tables.items():
             write_series_csv(outdir / name, table)     # e.g. ehd_drop's profiles.csv
         write_json(outdir / "metrics.json", result)
     if not quiet:

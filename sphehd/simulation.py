@@ -14,6 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .errors import SimulationError
+
 
 LANDING_STEPS = 10      # see Simulation._landing_dt
 
@@ -28,7 +30,22 @@ class Callback:
 
 
 class Simulation:
-    def __init__(self, model, stop_time, max_steps=None, stop_when=None):
+    """Advances ``model`` to ``stop_time`` (see the module docstring).
+
+    Besides the clock and its criteria a simulation holds what a case built it with and
+    what the writers read: ``params`` (the case's parameters), ``case_data`` (a dict the
+    case fills with what its recorders and ``measure`` read, e.g. the drop's centre and
+    initial area), ``notes`` (lines for the head of run.log), ``tables`` (name -> table of
+    extra CSV outputs), ``contours`` (interface contours over time, or None) and ``log``
+    (the run's logger, or None).
+    """
+
+    __slots__ = ("model", "stop_time", "max_steps", "stop_when", "callbacks", "series",
+                 "wall_s", "stopped_by", "progress", "dt_first", "dt_floor", "speed_jump",
+                 "params", "case_data", "notes", "tables", "contours", "log",
+                 "_interrupted", "_speeds")
+
+    def __init__(self, model, stop_time, max_steps=None, stop_when=None, params=None):
         self.model = model
         self.stop_time = float(stop_time)
         self.max_steps = max_steps
@@ -38,11 +55,18 @@ class Simulation:
         self.wall_s = 0.0
         self.stopped_by = None
         self.progress = None        # object with update(t) and close(), e.g. a tqdm bar
-        self._interrupted = None      # name of the signal that asked to stop
         self.dt_first = None
         self.dt_floor = 1e-3       # stop when dt falls below this fraction of the first dt
         self.speed_jump = 20.0     # stop when max |v| jumps above this multiple of its
-        self._speeds = []          # median over the last 20 steps (a blow-up)
+        #                            median over the last 20 steps (a blow-up)
+        self.params = params
+        self.case_data: dict = {}
+        self.notes: list[str] = []
+        self.tables: dict = {}
+        self.contours: dict | None = None
+        self.log = None
+        self._interrupted = None      # name of the signal that asked to stop
+        self._speeds = []
 
     def add_callback(self, fn, every_steps=0, every_time=0.0, name=""):
         """Call ``fn(sim)`` every ``every_steps`` steps or ``every_time`` simulated seconds
@@ -116,13 +140,12 @@ class Simulation:
                 if self.dt_first is None:
                     self.dt_first = dt
                 elif dt < self.dt_floor * self.dt_first:
-                    from .errors import SimulationError
                     raise SimulationError(
                         f"time step collapsed to {dt:.3e} s ({limiter} bound; first step "
                         f"{self.dt_first:.3e} s): the run is blowing up",
                         step=m.step_count + 1, t=m.time)
                 dt, limiter = self._landing_dt(dt, limiter)
-                saved = self._save_state()
+                saved = m.save_point()
                 info = m.step(dt, limiter)
                 self._check_blowup(info, saved)
                 self._run_callbacks()
@@ -153,37 +176,20 @@ class Simulation:
             return dt, limiter
         return remaining / n, limiter
 
-    def _save_state(self):
-        """Copies of the particle arrays and clock, and the gradual re-lay in progress with
-        its parts left, restored if the next step blows up (so the failure checkpoint holds
-        the last good state)."""
-        m = self.model
-        p = m.particles
-        relay = getattr(m, "relay_shift", None)
-        return ({k: a.copy() for k, a in p.arrays().items()}, m.time, m.step_count,
-                (relay, relay.steps_left if relay is not None else None))
-
     def _check_blowup(self, info, saved):
-        vmax = getattr(info, "max_speed", None)
-        if vmax is None:
-            return
+        """After a step: a jump of max |v| puts back the state before the step (``saved``,
+        :meth:`sphehd.model.Model.save_point`), so the failure checkpoint holds the last
+        good state, and raises."""
+        vmax = info.max_speed
         hist = self._speeds
         if len(hist) >= 20:
             ref = float(np.median(hist[-20:]))
             if ref > 0 and vmax > self.speed_jump * ref:
-                from .errors import SimulationError
-                from .state import Particles
                 m = self.model
                 step, t = m.step_count, m.time
                 i = int(np.argmax((m.particles.v**2).sum(axis=1)))
                 pos = m.particles.x[i].copy()
-                arrays, t0, s0, (relay, left) = saved
-                m.particles = Particles.from_arrays(arrays)
-                m._props = {}
-                m.time, m.step_count = t0, s0
-                if relay is not None:
-                    relay.steps_left = left
-                m.relay_shift = relay
+                m.restore_point(saved)
                 raise SimulationError(
                     f"blow-up: max |v| jumped to {vmax:.3e} m/s, {vmax / ref:.0f} times its "
                     f"median over the last 20 steps ({ref:.3e})", step=step, t=t, index=i,

@@ -27,6 +27,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .analytical import D_2D
+from .output import atomic_write_bytes
 from .params import ConfigError
 
 
@@ -49,6 +51,7 @@ def _run_one(case, overrides, out, threads):
     os.environ["NUMBA_NUM_THREADS"] = str(threads)
     import numba
     numba.set_num_threads(threads)
+    # after NUMBA_NUM_THREADS is set: the runner (and the cases) load Numba
     from .runner import run_case
     res = run_case(case, overrides, out=out, overwrite=True, quiet=True)
     res.pop("_sim", None)
@@ -100,6 +103,8 @@ def run_sweep(case, grid: dict, fixed: dict, out, jobs=1, dask=None, dask_timeou
     reported (ConfigError) before anything runs. ``dask``: run on a Dask cluster (an
     address such as ``tcp://host:8786``, a ``distributed`` cluster or ``Client``)
     instead of ``jobs`` local processes."""
+    # not at module level: a worker process imports this module before it sets
+    # NUMBA_NUM_THREADS (_run_one), and the cases load Numba
     from .cases import get_case
     from .runner import split_overrides
     mod = get_case(case)
@@ -153,7 +158,6 @@ def run_sweep(case, grid: dict, fixed: dict, out, jobs=1, dask=None, dask_timeou
 
 
 def write_summary(path, rows):
-    from .output import atomic_write_bytes
     cols = []
     for r in rows:
         for k in r:
@@ -170,7 +174,6 @@ def plot_sr_map(rows, path):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from .analytical import D_2D
     S = np.array([float(r["S"]) for r in rows])
     R = np.array([float(r["R_ratio"]) for r in rows])
     meas = np.array([r.get("D_over_Ca_E", np.nan) if r["status"] == "ok" else np.nan

@@ -3,6 +3,7 @@ import numpy as np
 
 from sphehd import analytical as an
 from sphehd.cases import ehd_drop
+from sphehd.physics.base import Term
 
 
 def _stokes_lattice(U, a=0.5, dx=0.025, half=1.0, center=(2.0, 2.0)):
@@ -62,27 +63,23 @@ def test_one_sided_field_gradient_restores_the_sd4_circulation():
     """SPEC V4 (SD4, E0 = 0.25, Stokes regime with mu = 10, a = 6 dx): the full-support
     gradient averages E across the interface, which spreads the tangential electric
     force over +/- 2.5 dx and leaves the interior circulation at 0.62 of Stokes
-    (measured); the one-sided gradient (numerics.electric_gradient = "phase") keeps the
-    force within +/- 1.5 dx: 0.894 measured ("phase_normal", one-sided in the normal
-    component only: 0.893), against 0.871 of the Stokes theory in the L = 8a box with
-    the field's images (box_theory; +2.6 %)."""
+    (measured); the gradient one-sided in its normal component (numerics.electric_gradient
+    = "phase_normal") keeps the force within +/- 1.5 dx: 0.893 measured, against 0.871 of
+    the Stokes theory in the L = 8a box with the field's images (box_theory; +2.5 %)."""
     from sphehd.runner import run_case
     kw = dict(preset="sd4", E0=0.25, resolution=48, mu_d=10.0, mu_b=10.0, t_end=100.0,
               steady_stop=False)
     full = run_case("ehd_drop", {**kw, "electric_gradient": "full"}, write=False,
                     quiet=True)["metrics"]
-    one = run_case("ehd_drop", {**kw, "electric_gradient": "phase"}, write=False,
-                   quiet=True)["metrics"]
     normal = run_case("ehd_drop", {**kw, "electric_gradient": "phase_normal"}, write=False,
                       quiet=True)["metrics"]
-    assert one["circulation"] == full["circulation"] == "pole_to_equator"
+    assert normal["circulation"] == full["circulation"] == "pole_to_equator"
     assert full["circulation_inner_ratio"] < 0.7
-    for m in (one, normal):
-        assert 0.8 < m["circulation_inner_ratio"] < 1.0
-        assert abs(m["tangential_stress_ratio"] - 1.0) < 0.06
+    assert 0.8 < normal["circulation_inner_ratio"] < 1.0
+    assert abs(normal["tangential_stress_ratio"] - 1.0) < 0.06
 
 
-class _ImposedTangentialStress:
+class _ImposedTangentialStress(Term):
     """T sin 2 theta |grad C| e_theta: the sharp-interface tangential electric stress of a
     circular drop imposed as a force, without a field."""
     name = "imposed_tangential_stress"
@@ -98,9 +95,6 @@ class _ImposedTangentialStress:
         f = (self.T * np.sin(2 * th) * delta)[:, None] * e_t
         model.particles.fields["f_e"] = f
         return f / model.particles.rho[:, None]
-
-    def max_dt(self, model):
-        return np.inf, self.name
 
 
 def test_flow_solver_answers_an_imposed_tangential_stress_with_the_stokes_circulation(
@@ -123,7 +117,7 @@ def test_flow_solver_answers_an_imposed_tangential_stress_with_the_stokes_circul
         T = 2 * eps_b * p.E0**2 * (S - R) / (1 + R) ** 2
         m = sim.model
         m.terms = [t for t in m.terms if not isinstance(t, ElectricField)]
-        m.terms.append(_ImposedTangentialStress(T, sim.center))
+        m.terms.append(_ImposedTangentialStress(T, sim.case_data["center"]))
         return sim
     monkeypatch.setattr(ehd_drop, "build", imposed)
     m = run_case("ehd_drop", dict(preset="sd4", E0=0.25, resolution=48, mu_d=10.0,

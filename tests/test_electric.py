@@ -11,6 +11,7 @@ from sphehd.model import Model
 from sphehd.params import ConfigError
 from sphehd.physics.electric import ElectricField, maxwell_stress, point_force, \
     stress_divergence
+from sphehd.physics.relay import Relay
 from sphehd import operators as ops
 from sphehd.runner import run_case
 
@@ -36,7 +37,7 @@ def test_linear_potential_with_varying_electrode_values_is_exact(jitter):
     x = m.particles.x
     exact = 0.3 + x @ np.array(g)
     if jitter == 0:
-        el.stage(m, m.ctx)
+        el.potential_stage(m, m.ctx)
         assert np.allclose(m.ctx.phi, exact, atol=1e-7)
     else:
         # the SPH Laplacian is not exact on disordered particles: check the ghost rules
@@ -55,11 +56,11 @@ def test_field_ramp_scales_the_electrode_values():
     el.ramp = 8.0
     exact = 0.3 + m.particles.x @ np.array(g)
     m.time = 2.0
-    el.stage(m, m.ctx)
+    el.potential_stage(m, m.ctx)
     assert np.allclose(m.ctx.phi, 0.5 * exact, atol=1e-7)
     assert np.allclose(m.ctx.E, [-0.35, 1.0], atol=1e-5)
     m.time = 8.5
-    el.stage(m, m.ctx)
+    el.potential_stage(m, m.ctx)
     assert np.allclose(m.ctx.E, [-0.7, 2.0], atol=1e-5)
     assert el.field_scale(0.0) == 0.0
     with pytest.raises(ValueError, match="ramp"):
@@ -70,7 +71,7 @@ def test_mixed_walls_uniform_field_has_no_force_and_no_charge():
     """Electrodes top/bottom, insulating sides: uniform field, zero charge and zero force
     (the ghost tensor rule at Neumann and Dirichlet walls and corners)."""
     m, el = _model(24)
-    el.stage(m, m.ctx)
+    el.potential_stage(m, m.ctx)
     # the potential solve stops at relative residual 1e-8
     assert np.allclose(m.ctx.E, [0.0, -1.0], atol=1e-6)
     assert np.abs(m.ctx.q).max() < 1e-4
@@ -108,7 +109,7 @@ def test_stress_divergence_matches_point_form_in_a_smooth_medium():
 
 def test_perfect_mode_uses_permittivity():
     m, el = _model(20, mode="perfect")
-    el.stage(m, m.ctx)
+    el.potential_stage(m, m.ctx)
     assert np.allclose(m.ctx.E, [0.0, -1.0], atol=1e-6)
 
 
@@ -296,7 +297,7 @@ def test_ehd_drop_relay_steps_default_spreads_over_the_interval():
                    quiet=True)
     assert res["status"] == "ok", res["reason"]
     model = res["_sim"].model
-    relay = model.relay_shift
+    relay = next(t for t in model.terms if isinstance(t, Relay)).gradual
     dt = model.last_info.dt
     steps_per_interval = 1.0 / dt
     assert 0.7 * steps_per_interval <= relay.steps <= 0.85 * steps_per_interval, \
@@ -312,9 +313,10 @@ def test_blowup_in_the_middle_of_a_relay_keeps_its_parts_left(tmp_path, monkeypa
     snap = {}
 
     def bad_step(self, dt=None, limiter=None):
-        relay = getattr(self, "relay_shift", None)
-        if relay is not None and relay.steps_left == relay.steps - 3 and not snap:
-            snap.update(x=self.particles.x.copy(), left=relay.steps_left)
+        relay = next(t for t in self.terms if isinstance(t, Relay)).gradual
+        if relay is not None and relay.parts_left(self.step_count) == relay.steps - 3 \
+                and not snap:
+            snap.update(x=self.particles.x.copy(), left=relay.parts_left(self.step_count))
             info = step(self, dt, limiter)
             info.max_speed *= 1000.0
             return info
@@ -327,17 +329,17 @@ def test_blowup_in_the_middle_of_a_relay_keeps_its_parts_left(tmp_path, monkeypa
     assert res["status"] == "failed" and "blow-up" in res["reason"], res["reason"]
     z = np.load(tmp_path / "r" / "checkpoint.npz")
     assert np.array_equal(z["p_x"], snap["x"])
-    assert int(z["m_relay_steps_left"]) == snap["left"]
+    left = int(z["m_term_relay_start"] + z["m_term_relay_steps"] - z["m_step_count"])
+    assert left == snap["left"]
 
 
 @pytest.mark.slow
 def test_ehd_drop_sd5_80_runs_to_300_s():
-    # Issue 8 item 5. Measured (wall_projection "adjoint"): status ok at t =
-    # 300 s (7,368 steps, 258 s on one thread), D_before_drift -0.2173 (Basilisk -0.219
-    # +/- 4 %: -0.8 %), t_drift 235 s, area drift +0.008 %. After t_drift the drop moves
-    # sideways toward a wall (SPEC V3), so the final-period D (-0.182) measures that.
-    # With wall_projection "consistent" this run fails at t = 232.8 s (a particle through
-    # the right wall next to a corner).
+    # Issue 8 item 5. Measured: status ok at t = 300 s (7,368 steps, 258 s on one
+    # thread), D_before_drift -0.2173 (Basilisk -0.219 +/- 4 %: -0.8 %), t_drift 235 s,
+    # area drift +0.008 %. After t_drift the drop moves sideways toward a wall (SPEC V3),
+    # so the final-period D (-0.182) measures that. With the projection-consistent wall
+    # pressure this run fails at t = 232.8 s (docs/decisions.md).
     res = run_case("ehd_drop", dict(preset="sd5", resolution=80, t_end=300.0),
                    write=False, quiet=True)
     assert res["status"] == "ok", res["reason"]
@@ -377,7 +379,8 @@ def test_D_before_drift_stops_at_the_drift_limit():
     t = np.linspace(0.0, 300.0, 3001)
     cx = 2.0 - 0.5 * 1e-3 * np.exp(t / 30.0)          # drifts half a radius at ~207 s
     D = np.where(cx > 2.0 - DRIFT_LIMIT * 0.5, -0.2, 0.3)
-    sim = SimpleNamespace(center=(2.0, 2.0), params=SimpleNamespace(R_drop=0.5), T2=23.0)
+    sim = SimpleNamespace(case_data={"center": (2.0, 2.0), "T2": 23.0},
+                          params=SimpleNamespace(R_drop=0.5))
     s = {"t": t, "D": D, "centroid_x": cx, "centroid_y": np.full_like(t, 2.0)}
     got = _before_drift(sim, s)
     t_expect = 30.0 * np.log(DRIFT_LIMIT * 0.5 / (0.5 * 1e-3))
@@ -403,8 +406,9 @@ def test_steady_test_waits_for_two_periods_after_the_ramp():
         s = {"t": t[sel], "D": D[sel], "centroid_x": np.full(sel.sum(), 2.0),
              "centroid_y": np.full(sel.sum(), 2.0)}
         return SimpleNamespace(params=SimpleNamespace(ramp_periods=ramp, R_drop=0.5),
-                               model=SimpleNamespace(time=time), T2=T2, center=(2.0, 2.0),
-                               t_steady=None, series_arrays=lambda: s)
+                               model=SimpleNamespace(time=time),
+                               case_data={"T2": T2, "center": (2.0, 2.0), "t_steady": None},
+                               series_arrays=lambda: s)
     flat = np.full_like(t, 0.06)
     assert steady_test(sim_at(125.0, 0.0, flat))
     assert not steady_test(sim_at(115.0, 0.0, flat))
@@ -418,9 +422,9 @@ def test_ehd_drop_sd5_40_runs_to_300_s():
     # Issue 8 item 5, the CI-sized SD5 run. Measured: status ok at t = 300 s
     # (2,605 steps, 40 s on one thread), area drift +0.13 %, D_before_drift -0.356 (5
     # particles per radius: a stability test, not a validation; SD5 is validated at 80
-    # and 120). With wall_projection "consistent" it fails at t = 121 s (a particle
-    # through the top wall near a corner): that projection amplifies the velocity of the
-    # particles next to each corner by 4 % per step (tests/test_wall_projection.py).
+    # and 120). With the projection-consistent wall pressure it fails at t = 121 s (a
+    # particle through the top wall near a corner): that projection amplifies the
+    # velocity of the particles next to each corner by 4 % per step (docs/decisions.md).
     res = run_case("ehd_drop", dict(preset="sd5", resolution=40, t_end=300.0),
                    write=False, quiet=True)
     assert res["status"] == "ok", res["reason"]
@@ -500,7 +504,7 @@ def test_traction_force_moments_match_the_interface_stress_jump(op, ef):
     sim = ehd_drop.build(params, num)
     m = sim.model
     el = [t for t in m.terms if getattr(t, "name", "") == "electric"][0]
-    el.stage(m, m.ctx)
+    el.potential_stage(m, m.ctx)
     x = m.particles.x
     c = x[m.particles.phase == 1].mean(axis=0)
     d = x - c

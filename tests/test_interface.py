@@ -13,7 +13,7 @@ def geometry(npd, layout="rings", curvature="corrected"):
                    numerics=Numerics(curvature=curvature))
     m = sim.model
     ctx = prepare(m)
-    r = np.linalg.norm(m.particles.x - sim.center, axis=1)
+    r = np.linalg.norm(m.particles.x - sim.case_data["center"], axis=1)
     return sim, m, ctx, r
 
 
@@ -37,7 +37,7 @@ def test_curvature_of_circle_converges():
 
 def test_normals_point_into_drop_and_cutoff():
     sim, m, ctx, r = geometry(50)
-    x = m.particles.x - sim.center
+    x = m.particles.x - sim.case_data["center"]
     rel = ctx.reliable
     cosang = -np.einsum("ij,ij->i", ctx.nhat[rel], x[rel]) / r[rel]
     assert np.all(cosang > 0.95)

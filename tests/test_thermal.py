@@ -34,7 +34,7 @@ def _conduct(implicit, n=24, steps=40, layered=False):
         ctx = prepare(m)
         ctx.dt = dt
         ctx.pending = {}
-        heat.stage(m, ctx)
+        heat.heat_stage(m, ctx)
         parts.fields["T"] = ctx.pending["T"]
         t += dt
     return m, t

@@ -1,4 +1,4 @@
-"""The projection step at walls does not amplify any velocity (numerics.wall_projection)."""
+"""The projection step at walls does not amplify any velocity (physics/pressure.py)."""
 import dataclasses
 
 import numpy as np
@@ -13,11 +13,10 @@ from sphehd.physics import pressure
 from sphehd import timestepping as ts
 
 
-def projection_matrix(wall_projection, bcs=None, n=16, jitter=0.0):
+def projection_matrix(bcs=None, n=16, jitter=0.0):
     """P with v^(n+1) = P v* at frozen positions (no density terms, tight PPE)."""
     dx = 1.0 / n
-    num = dataclasses.replace(Numerics(), density_relax=0.0, void_relax=0.0, ppe_rtol=1e-12,
-                              wall_projection=wall_projection)
+    num = dataclasses.replace(Numerics(), density_relax=0.0, void_relax=0.0, ppe_rtol=1e-12)
     model = Model(lattice_particles((0.0, 0.0), (1.0, 1.0), dx, jitter=jitter),
                   Box((0.0, 0.0), (1.0, 1.0)), dx, [Fluid(rho=1000.0, mu=1.0)], [],
                   bcs=bcs, numerics=num)
@@ -46,13 +45,9 @@ def projection_matrix(wall_projection, bcs=None, n=16, jitter=0.0):
     (None, 0.1, 4e-4)], ids=["all_neumann", "dirichlet_top", "jittered"])
 def test_projection_has_no_eigenvalue_above_one_at_walls(bcs, jitter, bound):
     # Measured on this 16 x 16 lattice in a closed no-slip box, largest |eigenvalue|:
-    # "consistent" (projection-consistent Neumann ghost pressure, even normal source
-    # velocity) 1.0435 (both bcs; modes at the two particles next to each corner) and
-    # 1.059 with jitter 0.1; "adjoint" 1 + 5e-15 (lattice) and 1.00021 (jitter 0.1: the
-    # difference-form gradient and divergence are not exactly adjoint inside the box).
-    top_adj = np.abs(np.linalg.eigvals(projection_matrix("adjoint", bcs, jitter=jitter))).max()
-    top_con = np.abs(np.linalg.eigvals(projection_matrix("consistent", bcs,
-                                                         jitter=jitter))).max()
-    print("largest |eigenvalue|: adjoint", top_adj, "consistent", top_con)
-    assert top_adj < 1.0 + bound
-    assert top_con > 1.03
+    # 1 + 5e-15 (lattice) and 1.00021 (jitter 0.1: the difference-form gradient and
+    # divergence are not exactly adjoint inside the box); the projection-consistent ghost
+    # pressure of SPEC 3 gives 1.0435 and 1.059 (docs/decisions.md).
+    top = np.abs(np.linalg.eigvals(projection_matrix(bcs, jitter=jitter))).max()
+    print("largest |eigenvalue|:", top)
+    assert top < 1.0 + bound

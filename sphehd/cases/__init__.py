@@ -6,13 +6,14 @@ from __future__ import annotations
 
 import importlib
 
+from ..params import unknown_key
+
 CASES = ("poiseuille", "couette", "taylor_green", "lid_cavity", "hydrostatic", "laplace",
          "hysing", "bubble_breakup", "ehd_layers", "ehd_cylinder",
          "ehd_drop", "ehd_couette", "marangoni_static", "tc_migration", "ehd_tc")
 
 
 def get_case(name):
-    from ..params import unknown_key
     if name not in CASES:
         raise unknown_key(name, CASES, what="case")
     return importlib.import_module(f"{__name__}.{name}")

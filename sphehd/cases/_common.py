@@ -6,6 +6,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..physics.shifting import fickian_relax
 from ..state import Particles, lattice
 
 
@@ -164,7 +165,6 @@ def ring_lattice(lo, hi, dx, center, r_rings, r_interface=None, r_core=0.0,
     are measured with the plain seam, and the relaxed one moves Hysing TC1 at 40
     (centroid y(3) 1.0724 -> 1.0403; docs/status.md).
     """
-    from ..state import lattice
     center = np.asarray(center, float)
     pts = []
     s = 0.0
@@ -198,7 +198,6 @@ def _relax_seam(x, center, r_out, dx, iterations=40, h_over_dx=1.5):
     shifting, dr = -D grad C with D = 0.1 h^2 per iteration; Lind et al. 2012:
     :func:`sphehd.physics.shifting.fickian_relax`), the others stay. Used once, when a
     case builds its particles."""
-    from ..physics.shifting import fickian_relax
     rad = np.linalg.norm(x - center, axis=1)
     move = np.flatnonzero(np.abs(rad - r_out) < 2.0 * dx)
     return fickian_relax(x, move, dx, iterations, h_over_dx)

@@ -67,13 +67,13 @@ def build(p: Params, numerics=None) -> Simulation:
                   numerics=numerics, geometry=InterfaceGeometry())
     sim = Simulation(model, p.t_end_star * TSCALE)
     sim.params = p
-    sim.area0 = dg.area(model)
+    sim.case_data["area0"] = dg.area(model)
     sim.contours = {}
 
     def rec(s):
         m = s.model
         ts = m.time / TSCALE
-        s.record(t=m.time, t_star=ts, area_drift=dg.area(m) / s.area0 - 1.0,
+        s.record(t=m.time, t_star=ts, area_drift=dg.area(m) / s.case_data["area0"] - 1.0,
                  fragments=dg.count_fragments(m), centroid_y=dg.centroid(m)[1])
         for target in T_STAR:
             if target not in s.contours and ts >= target - 1e-9:

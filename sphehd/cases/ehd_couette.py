@@ -111,7 +111,7 @@ def build(p: Params, numerics=None) -> Simulation:
                   geometry=InterfaceGeometry())
     sim = Simulation(model, p.t_end)
     sim.params = p
-    sim.area0 = dg.area(model)
+    sim.case_data["area0"] = dg.area(model)
 
     def rec(s):
         m = s.model
@@ -119,7 +119,7 @@ def build(p: Params, numerics=None) -> Simulation:
         tilt = np.degrees(ang)
         tilt = (tilt + 90.0) % 180.0 - 90.0
         s.record(t=m.time, t_star=m.time * p.U0 / p.r, D=abs(D), tilt=tilt,
-                 area_drift=dg.area(m) / s.area0 - 1.0, max_speed=dg.max_speed(m))
+                 area_drift=dg.area(m) / s.case_data["area0"] - 1.0, max_speed=dg.max_speed(m))
     sim.add_callback(rec, every_time=0.02 * p.r / p.U0, name="series")
     return sim
 

@@ -33,6 +33,7 @@ from ..materials import Fluid
 from ..model import Model
 from ..params import ConfigError, param
 from ..physics.electric import ElectricField
+from ..physics.ghost_fluid import star_levelset
 from ..simulation import Simulation
 from ._common import Tolerance, drop_particles, tolerance_table_doc
 
@@ -82,8 +83,7 @@ def build(p: Params, numerics=None) -> Simulation:
     model = Model(parts, Box((0.0, 0.0), (L, L)), dx, fluids, [el], numerics=numerics)
     sim = Simulation(model, 0.0)
     sim.params = p
-    sim.electric = el
-    sim.center = c
+    sim.case_data.update(electric=el, center=c)
     return sim
 
 
@@ -100,7 +100,6 @@ def _levelset(p: Params, c):
     """The exact circle, or with ``levelset = "fitted"`` the one reconstructed from the
     particles as for a drop (:func:`sphehd.physics.ghost_fluid.star_levelset`)."""
     if p.levelset == "fitted":
-        from ..physics.ghost_fluid import star_levelset
         return lambda model, ctx: star_levelset(model.particles.x, model.particles.phase,
                                                 ctx.nl, model.dx)
     return lambda model, ctx: circle_levelset(model.particles.x, c, p.a)
@@ -125,9 +124,9 @@ def reference(p: Params) -> dict:
 def measure(sim) -> dict:
     p = sim.params
     m = sim.model
-    info = sim.electric.stage(m, m.ctx)
+    info = sim.case_data["electric"].potential_stage(m, m.ctx)
     E = m.ctx.E
-    r = np.linalg.norm(m.particles.x - sim.center, axis=1)
+    r = np.linalg.norm(m.particles.x - sim.case_data["center"], axis=1)
     sel = r < p.a - 2 * m.h
     Eref = reference(p)["E_inside"]
     err = np.linalg.norm(E[sel] - np.array([0.0, Eref]), axis=1) / Eref

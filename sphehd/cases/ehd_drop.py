@@ -88,7 +88,9 @@ from ..model import FieldBCs, Model
 from ..params import ConfigError, param
 from ..physics import Viscosity
 from ..physics.electric import ElectricField
+from ..physics.ghost_fluid import star_levelset
 from ..physics.interface import InterfaceGeometry
+from ..physics.relay import Relay
 from ..physics.surface_tension import SurfaceTension
 from ..simulation import Simulation
 from ._common import SLOW_FLOW_SHIFT, SLOW_FLOW_SHIFT_REASON, Tolerance, drop_particles, tolerance_table_doc
@@ -411,7 +413,6 @@ def _drop_levelset(model, ctx):
     """Level set of the drop for ``potential_operator = "ghost_fluid"``: a Fourier curve
     fitted to the particles (:func:`sphehd.physics.ghost_fluid.star_levelset`).
     Experimental (:data:`GHOST_FLUID_WARNING`)."""
-    from ..physics.ghost_fluid import star_levelset
     return star_levelset(model.particles.x, model.particles.phase, ctx.nl, model.dx)
 
 
@@ -456,16 +457,17 @@ def build(p: Params, numerics=None) -> Simulation:
         terms.append(ElectricField({"y-": ScalarBC("dirichlet", 0.0),
                                     "y+": ScalarBC("dirichlet", p.E0 * L)}, mode=p.mode,
                                    ramp=p.ramp_periods * T2, levelset=_drop_levelset))
+    if p.relay_every > 0:
+        terms.append(Relay(p.relay_every, steps=p.relay_steps, width=p.relay_width,
+                           relax=p.relay_relax))
     model = Model(parts, box, dx, fluids, terms,
                   bcs=FieldBCs(pressure=pres), numerics=numerics,
                   geometry=InterfaceGeometry())
     sim = Simulation(model, p.t_end)
     sim.params = p
-    sim.center = c
-    sim.T2 = T2
-    sim.area0 = dg.area(model)
-    sim.overridden = overridden
-    sim.t_steady = None
+    sim.case_data.update(center=c, T2=T2, area0=dg.area(model), t_steady=None)
+    if overridden:
+        sim.notes.append("preset values overridden by: " + ", ".join(overridden))
     del n_side
 
     def rec(s):
@@ -477,25 +479,9 @@ def build(p: Params, numerics=None) -> Simulation:
                  D_interface=dg.deformation_interface(m, axis=1),
                  centroid_x=cen[0], centroid_y=cen[1],
                  u_theta_45=surface_u_theta(m, c, p.R_drop),
-                 max_speed=dg.max_speed(m), area_drift=dg.area(m) / s.area0 - 1.0,
+                 max_speed=dg.max_speed(m), area_drift=dg.area(m) / s.case_data["area0"] - 1.0,
                  gap_pole=gaps["pole"], gap_equator=gaps["equator"])
     sim.add_callback(rec, every_time=T2 / 40, name="series")
-    if p.relay_every > 0:
-        from ..physics.relay import relay_particles, start_gradual_relay
-
-        def relay(s):
-            if s.model.time > 0:
-                steps = p.relay_steps
-                if steps == 0:
-                    info = s.model.last_info
-                    dt = info.dt if info is not None else s.model.stable_dt()[0]
-                    steps = max(1, int(0.8 * p.relay_every / dt))
-                if steps > 1:
-                    start_gradual_relay(s.model, steps, width=p.relay_width,
-                                        relax=p.relay_relax)
-                else:
-                    relay_particles(s.model, width=p.relay_width, relax=p.relay_relax)
-        sim.add_callback(relay, every_time=p.relay_every, name="relay")
     if p.steady_stop:
         sim.stop_when = steady_test
     return sim
@@ -506,7 +492,7 @@ def _periods(sim):
     t = s["t"]
     if len(t) < 10:
         return None
-    T2 = sim.T2
+    T2 = sim.case_data["T2"]
     last = t > t[-1] - T2
     prev = (t > t[-1] - 2 * T2) & ~last
     return s, last, prev
@@ -524,12 +510,12 @@ def _before_drift(sim, s) -> dict:
     not the drop. ``t_drift`` is the first time the drift exceeds the limit (NaN if it
     never does; ``D_before_drift`` is then the final-period mean, like ``D``)."""
     t = s["t"]
-    drift = np.hypot(s["centroid_x"] - sim.center[0], s["centroid_y"] - sim.center[1]) \
-        / sim.params.R_drop
+    c = sim.case_data["center"]
+    drift = np.hypot(s["centroid_x"] - c[0], s["centroid_y"] - c[1]) / sim.params.R_drop
     over = np.nonzero(drift > DRIFT_LIMIT)[0]
     t_d = float(t[over[0]]) if over.size else np.nan
     t_end = t_d if over.size else float(t[-1])
-    sel = (t > t_end - sim.T2) & ((t < t_end) if over.size else (t <= t_end))
+    sel = (t > t_end - sim.case_data["T2"]) & ((t < t_end) if over.size else (t <= t_end))
     if not sel.any():
         return {"t_drift": t_d, "D_before_drift": np.nan}
     return {"t_drift": t_d, "D_before_drift": float(np.mean(s["D"][sel]))}
@@ -538,7 +524,7 @@ def _before_drift(sim, s) -> dict:
 def steady_test(sim) -> bool:
     """SPEC V3's steady-state test, evaluated on the recorded D series."""
     p = sim.params
-    if sim.model.time < max(3.0, p.ramp_periods + 2.0) * sim.T2:
+    if sim.model.time < max(3.0, p.ramp_periods + 2.0) * sim.case_data["T2"]:
         return False
     got = _periods(sim)
     if got is None:
@@ -548,12 +534,12 @@ def steady_test(sim) -> bool:
         return False
     m_last, m_prev = np.mean(s["D"][last]), np.mean(s["D"][prev])
     p2p = np.ptp(s["D"][last])
-    drift = np.hypot(s["centroid_x"][-1] - sim.center[0],
-                     s["centroid_y"][-1] - sim.center[1]) / p.R_drop
+    c = sim.case_data["center"]
+    drift = np.hypot(s["centroid_x"][-1] - c[0], s["centroid_y"][-1] - c[1]) / p.R_drop
     ok = (abs(m_last - m_prev) <= 0.01 * abs(m_last) and p2p <= 0.02 * abs(m_last)
           and drift <= 0.02)
-    if ok and sim.t_steady is None:
-        sim.t_steady = sim.model.time
+    if ok and sim.case_data["t_steady"] is None:
+        sim.case_data["t_steady"] = sim.model.time
     return ok
 
 
@@ -606,6 +592,8 @@ def _finite_mean(v):
 
 def measure(sim) -> dict:
     p = sim.params
+    c = sim.case_data["center"]
+    t_steady = sim.case_data["t_steady"]
     ref = reference(p)
     got = _periods(sim)
     s = sim.series_arrays()
@@ -623,9 +611,9 @@ def measure(sim) -> dict:
            "Ca_E": ref["Ca_E"], "D_over_Ca_E": D / ref["Ca_E"] if ref["Ca_E"] else np.nan,
            "D_peak": float(s["D"][np.argmax(np.abs(s["D"]))]),
            "D_last_p2p": float(np.ptp(s["D"][last])),
-           "t_steady": sim.t_steady if sim.t_steady is not None else np.nan,
-           "centroid_drift": float(np.hypot(s["centroid_x"][-1] - sim.center[0],
-                                            s["centroid_y"][-1] - sim.center[1]) / p.R_drop),
+           "t_steady": t_steady if t_steady is not None else np.nan,
+           "centroid_drift": float(np.hypot(s["centroid_x"][-1] - c[0],
+                                            s["centroid_y"][-1] - c[1]) / p.R_drop),
            "area_drift": float(s["area_drift"][-1]),
            "u_theta_45": float(np.mean(s["u_theta_45"][last])),
            "u_theta_45_theory": ref["u_theta_45"],
@@ -636,12 +624,12 @@ def measure(sim) -> dict:
            "max_speed": float(s["max_speed"][-1])}
     for k in ("gap_pole", "gap_equator"):     # the final state's
         out[k] = float(s[k][-1]) if k in s else np.nan
-    # the re-lays so far (the callback runs at the first step past each multiple)
+    # the re-lays so far (the relay term acts at the first step past each multiple)
     out["relay_count"] = int(sim.model.time // p.relay_every) if p.relay_every > 0 else 0
     out["circulation"] = "equator_to_pole" if out["u_theta_45"] < 0 else "pole_to_equator"
     out.update(_profile_metrics(sim, ref))
     out.update(_before_drift(sim, s))
     if ref.get("D_basilisk"):
         out["D_rel_error"] = D / ref["D_basilisk"] - 1.0
-    out["steady"] = sim.t_steady is not None
+    out["steady"] = t_steady is not None
     return out

@@ -79,7 +79,7 @@ def build(p: Params, numerics=None) -> Simulation:
     model = Model(parts, Box((0.0, 0.0), (1.0, 1.0)), dx, fluids, [el], numerics=numerics)
     sim = Simulation(model, 0.0)
     sim.params = p
-    sim.electric = el
+    sim.case_data["electric"] = el
     return sim
 
 
@@ -91,7 +91,7 @@ def reference(p: Params) -> dict:
 def measure(sim) -> dict:
     p = sim.params
     m = sim.model
-    info = sim.electric.stage(m, m.ctx)
+    info = sim.case_data["electric"].potential_stage(m, m.ctx)
     E = m.ctx.E
     y = m.particles.x[:, 1]
     E1, E2, qs = exact(p)

@@ -39,6 +39,7 @@ from .. import diagnostics as dg
 from ..boundaries import Box, ScalarBC, VelocityBC
 from ..materials import Fluid
 from ..model import FieldBCs, Model
+from ..numerics import Numerics
 from ..params import ConfigError, param
 from ..physics import Viscosity
 from ..physics.electric import ElectricField
@@ -122,7 +123,6 @@ numerics_overrides.__doc__ = SLOW_FLOW_SHIFT_REASON
 
 
 def build(p: Params, numerics=None) -> Simulation:
-    from ..numerics import Numerics
     numerics = numerics or Numerics()
     field, eps_b, cond_b, eps_d, cond_d = CASES[p.which]
     L = p.L
@@ -148,8 +148,7 @@ def build(p: Params, numerics=None) -> Simulation:
                   geometry=InterfaceGeometry())
     sim = Simulation(model, p.t_end)
     sim.params = p
-    sim.center = c
-    sim.area0 = dg.area(model)
+    sim.case_data.update(center=c, area0=dg.area(model))
     axis = 1 if field == "vertical" else 0
 
     def rec(s):
@@ -158,7 +157,8 @@ def build(p: Params, numerics=None) -> Simulation:
         cen = dg.centroid(m)
         U = dg.mean_velocity(m)
         s.record(t=m.time, D_field=D, centroid_x=cen[0], centroid_y=cen[1], U_x=U[0],
-                 U_y=U[1], area_drift=dg.area(m) / s.area0 - 1.0, max_speed=dg.max_speed(m),
+                 U_y=U[1], area_drift=dg.area(m) / s.case_data["area0"] - 1.0,
+                 max_speed=dg.max_speed(m),
                  T_drop=float(np.mean(m.particles.fields["T"][m.particles.phase == 1])))
     sim.add_callback(rec, every_time=min(0.02, p.t_end / 50), name="series")
     return sim
@@ -183,9 +183,9 @@ def measure(sim) -> dict:
         if s["t"][-1] >= tk - 1e-9:
             out[f"D_t{int(tk)}"] = float(np.interp(tk, s["t"], s["D_field"]))
     out["shape"] = "prolate" if out["D_field"] > 0 else "oblate"
-    dy = (s["centroid_y"][-1] - sim.center[1]) / p.R_drop
+    dy = (s["centroid_y"][-1] - sim.case_data["center"][1]) / p.R_drop
     out["displacement_y"] = float(dy)
-    out["displacement_x"] = float((s["centroid_x"][-1] - sim.center[0]) / p.R_drop)
+    out["displacement_x"] = float((s["centroid_x"][-1] - sim.case_data["center"][0]) / p.R_drop)
     out["direction"] = "toward_hot" if dy > 0 else "toward_cold"
     out["fragments"] = dg.count_fragments(sim.model)
     return out

@@ -83,12 +83,12 @@ def build(p: Params, numerics=None) -> Simulation:
                   bcs=bcs, numerics=numerics, geometry=InterfaceGeometry())
     sim = Simulation(model, p.t_end)
     sim.params = p
-    sim.area0 = dg.area(model)
+    sim.case_data["area0"] = dg.area(model)
 
     def rec(s):
         m = s.model
         s.record(t=m.time, centroid_y=dg.centroid(m)[1], rise_velocity=dg.mean_velocity(m)[1],
-                 circularity=dg.circularity(m), area_drift=dg.area(m) / s.area0 - 1.0)
+                 circularity=dg.circularity(m), area_drift=dg.area(m) / s.case_data["area0"] - 1.0)
     sim.add_callback(rec, every_time=p.record_dt, name="series")
     return sim
 

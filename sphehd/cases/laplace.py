@@ -112,14 +112,13 @@ def build(p: Params, numerics=None) -> Simulation:
                   geometry=InterfaceGeometry())
     sim = Simulation(model, p.t_end)
     sim.params = p
-    sim.center = c
-    sim.area0 = dg.area(model)
+    sim.case_data.update(center=c, area0=dg.area(model))
 
     def rec(s):
         dp, l2, linf = dg.laplace_jump(s.model, c, p.R, p.gamma)
         s.record(t=s.model.time, dp=dp, dp_l2=l2, dp_linf=linf,
                  max_speed=dg.max_speed(s.model),
-                 area_drift=dg.area(s.model) / s.area0 - 1.0)
+                 area_drift=dg.area(s.model) / s.case_data["area0"] - 1.0)
     sim.add_callback(rec, every_time=p.t_end / 200, name="series")
     return sim
 

@@ -76,12 +76,12 @@ def build(p: Params, numerics=None) -> Simulation:
             return False
         last = ke[t > t[-1] - 2.0].mean()
         before = ke[(t > t[-1] - 4.0) & (t <= t[-1] - 2.0)].mean()
-        sim.steady = bool(abs(last - before) <= p.steady_tol * last)
-        return sim.steady
+        sim.case_data["steady"] = bool(abs(last - before) <= p.steady_tol * last)
+        return sim.case_data["steady"]
 
     sim = Simulation(model, p.t_end, stop_when=steady)
     sim.params = p
-    sim.steady = False
+    sim.case_data["steady"] = False
     sim.add_callback(lambda s: s.record(t=s.model.time, kinetic_energy=kinetic_energy(s.model)),
                      every_time=0.5, name="ke")
     return sim
@@ -108,4 +108,4 @@ def measure(sim) -> dict:
     p = sim.params
     u = centreline_u(sim.model, GHIA_Y * p.L, 0.5 * p.L) / p.U
     return {"max_dev_ghia": float(np.max(np.abs(u - GHIA_U))),
-            "steady": bool(getattr(sim, "steady", False))}
+            "steady": bool(sim.case_data["steady"])}

@@ -85,7 +85,7 @@ def build(p: Params, numerics=None) -> Simulation:
                   numerics=numerics, geometry=InterfaceGeometry())
     sim = Simulation(model, 0.0)
     sim.params = p
-    sim.marangoni = mar
+    sim.case_data["marangoni"] = mar
     return sim
 
 
@@ -97,7 +97,7 @@ def _forces(sim):
     """(F, F_raw): the integrated Marangoni force per unit length, scaled and raw."""
     p = sim.params
     m = sim.model
-    f = sim.marangoni.force(m, m.ctx)
+    f = sim.case_data["marangoni"].force(m, m.ctx)
     V = m.particles.vol
     F_raw = (f * V[:, None]).sum(axis=0) / p.L
     return F_raw * (p.L * p.L / V.sum()), F_raw, float(V.sum() / p.L**2)

@@ -37,6 +37,7 @@ from .. import diagnostics as dg
 from ..boundaries import Box, ScalarBC, VelocityBC
 from ..materials import Fluid
 from ..model import FieldBCs, Model
+from ..numerics import Numerics
 from ..params import ConfigError, param
 from ..physics import Viscosity
 from ..physics.heat import HeatConduction
@@ -114,7 +115,6 @@ the rear of the drop roughened and U/U_r fell from 0.137 to -0.04 after t = 1.4 
 
 
 def build(p: Params, numerics=None) -> Simulation:
-    from ..numerics import Numerics
     numerics = numerics or Numerics()
     Lb = p.box_over_a * p.a
     dx = Lb / p.resolution
@@ -134,15 +134,15 @@ def build(p: Params, numerics=None) -> Simulation:
     U_r, t_r = scales(p)
     sim = Simulation(model, p.t_end)
     sim.params = p
-    sim.area0 = dg.area(model)
-    sim.net_force_resting = resting_force(model, st, mar, p)
+    sim.case_data.update(area0=dg.area(model),
+                         net_force_resting=resting_force(model, st, mar, p))
 
     def rec(s):
         m = s.model
         U = dg.mean_velocity(m)
         cen = dg.centroid(m)
         s.record(t=m.time, t_over_tr=m.time / t_r, U_over_Ur=U[1] / U_r,
-                 centroid_y=cen[1], area_drift=dg.area(m) / s.area0 - 1.0,
+                 centroid_y=cen[1], area_drift=dg.area(m) / s.case_data["area0"] - 1.0,
                  max_speed=dg.max_speed(m))
     sim.add_callback(rec, every_time=0.01 * t_r, name="series")
     return sim
@@ -177,6 +177,6 @@ def measure(sim) -> dict:
            "direction": "toward_hot" if (U[win].mean() if win.any() else U[-1]) > 0
            else "toward_cold",
            "area_drift": float(s["area_drift"][-1]),
-           "net_force_resting": sim.net_force_resting,
+           "net_force_resting": sim.case_data["net_force_resting"],
            "t_over_tr_reached": float(tt[-1])}
     return out

@@ -1,10 +1,11 @@
 """Physical terms, one per module (DESIGN principle 1).
 
-A momentum term has ``acceleration(model, ctx) -> (n, dim)`` and
-``max_dt(model) -> (dt, name)``; the projection stages themselves live in
-:mod:`sphehd.timestepping`.
+Every term derives from :class:`sphehd.physics.base.Term`, which declares each hook of
+the projection step with a no-op default; the stages themselves, in their fixed order,
+live in :mod:`sphehd.timestepping`.
 """
+from .base import Term
 from .gravity import Gravity
 from .viscosity import Viscosity
 
-__all__ = ["Gravity", "Viscosity"]
+__all__ = ["Term", "Gravity", "Viscosity"]

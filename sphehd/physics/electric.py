@@ -17,26 +17,26 @@ their sources, and the same :func:`sphehd.linalg.solve` as the PPE (CG + AMG, to
   thesis's symmetric form, Energies eq. 20, which does not vanish for a constant phi on
   disordered particles). Ghosts: normal component kept and tangential flipped across a
   Dirichlet wall, the reverse across a Neumann wall (SPEC 3).
-  ``numerics.electric_gradient = "phase"``: on the particles within one kernel support
-  of a change of eps or cond the gradient takes only the neighbours of the particle's own
-  phase (with their own correction matrix; :func:`sphehd.operators.gradient_same_phase_2d`),
-  so E keeps each phase's value up to the interface, where E_n jumps by the conductivity
-  ratio, instead of averaging the two over the support. The Maxwell stress then jumps
-  within one kernel width, as the colour gradient of the CSF force does, rather than
-  being smeared twice (once by grad phi, once by div T). Measured on SD4 at E0 = 0.25
-  (Stokes regime, mu = 10, a = 10 dx): the tangential force's sin 2 theta moment spreads
-  over r - a = -2.5 ... +2.5 dx with the full gradient and -1.5 ... +1.5 dx with the
-  one-sided one; the interior circulation goes from 0.77 to 0.94 of SPEC V4's Stokes
-  value (0.86-0.89 is what the box and the field's image leave). The same tangential
-  force imposed directly (T sin 2 theta |grad C|, no field) gives 0.99: the flow solver
-  responds to a compact force correctly. ``"phase_normal"`` takes only the normal
-  component (n from the colour gradient) one-sided and keeps the full-support tangential
-  component, which is continuous across the interface: the same circulation (0.95), and
-  at resolution 80 SD5's sideways drift reaches 0.5 a at t = 206 s (235 s with "full",
-  148 s with "phase"). ``"phase_normal"`` is the default (docs/decisions.md; SD1 at 240:
-  -0.4 % against Basilisk, "full" -1.8 %; SD4 at 240 -10.0 %, "full" -13.8 %; the
-  mean error of SD1-SD5 at 80 3.7 %, "full" 4.8 %; SPEC V4's surface velocity within
-  15 %, "full" 28 % low); 2D only, so a 3D model must set ``"full"``.
+  ``numerics.electric_gradient = "phase_normal"`` (the default): on the particles within
+  one kernel support of a change of eps or cond the normal component of the gradient (n
+  from the colour gradient) takes only the neighbours of the particle's own phase (with
+  their own correction matrix; :func:`sphehd.operators.gradient_same_phase_2d`), so E_n
+  keeps each phase's value up to the interface, where it jumps by the conductivity ratio,
+  instead of averaging the two over the support; the tangential component, continuous
+  across the interface, keeps the full support. The Maxwell stress then jumps within one
+  kernel width, as the colour gradient of the CSF force does, rather than being smeared
+  twice (once by grad phi, once by div T). Without interface geometry (no colour
+  gradient) both components are one-sided. Measured on SD4 at E0 = 0.25 (Stokes regime,
+  mu = 10, a = 10 dx): the tangential force's sin 2 theta moment spreads over r - a =
+  -2.5 ... +2.5 dx with the full gradient ("full") and -1.5 ... +1.5 dx one-sided; the
+  interior circulation goes from 0.77 to 0.95 of SPEC V4's Stokes value (0.86-0.89 is
+  what the box and the field's image leave). The same tangential force imposed directly
+  (T sin 2 theta |grad C|, no field) gives 0.99: the flow solver responds to a compact
+  force correctly. At resolution 80 SD5's sideways drift reaches 0.5 a at t = 206 s (235
+  s with "full"). Further numbers in docs/decisions.md (SD1 at 240: -0.4 % against
+  Basilisk, "full" -1.8 %; SD4 at 240 -10.0 %, "full" -13.8 %; the mean error of SD1-SD5
+  at 80 3.7 %, "full" 4.8 %; SPEC V4's surface velocity within 15 %, "full" 28 % low);
+  2D only, so a 3D model must set ``"full"``.
 * Free charge: q = div(eps E) (corrected difference divergence); in the perfect mode the
   model has no free charge and q is reported as computed (round-off level in the bulk).
 * Force: divergence of the Maxwell stress T = eps (E E - 1/2 |E|^2 I) (SPEC 1-2), with T
@@ -67,10 +67,15 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
+import scipy.sparse as sp
+
 from .. import operators as ops
-from ..boundaries import ScalarBC
-from ..params import ConfigError
+from ..boundaries import AXES, HI, LO, ScalarBC
 from ..linalg import LinearSolver, csr_from_arrays
+from ..params import ConfigError
+from .base import Term
+from .ghost_fluid import correction_matrix
+from .surface_tension import csf_balanced
 
 
 @njit(parallel=True, cache=True)
@@ -239,7 +244,7 @@ def point_force(q, E, eps_grad):
     return q[:, None] * E - 0.5 * (E**2).sum(axis=1)[:, None] * eps_grad
 
 
-class ElectricField:
+class ElectricField(Term):
     """The electric stage (SPEC 5 step 3) and the electric force term.
 
     Parameters
@@ -314,7 +319,7 @@ class ElectricField:
         return float(np.sqrt(max(t, 0.0) / self.ramp))
 
     # -- stage 3 ----------------------------------------------------------------------
-    def stage(self, model, ctx):
+    def potential_stage(self, model, ctx):
         """Solve for phi at the current positions; store phi, E, q and the force in ctx.
         Returns the solve statistics."""
         nl = ctx.nl
@@ -357,8 +362,6 @@ class ElectricField:
         """(A, b) of the ghost-fluid operator (:mod:`sphehd.physics.ghost_fluid`): the pair
         Laplacian with k = 1 scaled row by row by k_i, plus the crossing pairs' ghost
         corrections; the walls' ghosts as in the harmonic form."""
-        from .ghost_fluid import correction_matrix
-        import scipy.sparse as sp
         nl = ctx.nl
         n = nl.n
         p = model.particles
@@ -382,7 +385,6 @@ class ElectricField:
         g = ctx.ghosts
         if self.corner_value is None or g.ng == 0:
             return None
-        from ..boundaries import HI, LO, AXES
         count = np.zeros(g.ng, dtype=int)
         for d in range(g.box.dim):
             for code, side in ((LO, AXES[d] + "-"), (HI, AXES[d] + "+")):
@@ -421,9 +423,9 @@ class ElectricField:
             phase_all = model.particles.phase[ctx.src_all]
             g1 = ops.gradient_same_phase_2d(nl.ptr, nl.col, nl.x_all, nl.Fij, phi_all,
                                             ctx.vol_all, phase_all, band0, gphi)
-        if eg != "full":
-            gC = getattr(ctx, "gradC", None)
-            if eg == "phase_normal" and gC is not None:
+        if eg == "phase_normal":
+            gC = ctx.gradC
+            if gC is not None:
                 mag = ops.row_norm(gC)
                 has = mag > 0
                 nrm = np.zeros_like(gC)
@@ -487,7 +489,6 @@ class ElectricField:
         force with -tau_n in place of gamma kappa (:func:`surface_tension.csf_balanced`),
         so a uniform tau_n is held by a pressure jump; the tangential part as the
         Marangoni force, tau_t t |grad C| / rho."""
-        from .surface_tension import csf_balanced
         nl = ctx.nl
         n = nl.n
         p = model.particles
@@ -519,13 +520,11 @@ class ElectricField:
 
     # -- momentum term ----------------------------------------------------------------
     def acceleration(self, model, ctx):
-        if not self.force:
-            return np.zeros_like(model.particles.v)
-        return ctx.a_e
+        return ctx.a_e if self.force else None
 
     def max_dt(self, model):
         if not self.force or self.last_amax <= 0:
-            return np.inf, "electric"
+            return None
         return model.numerics.c_body * np.sqrt(model.h / self.last_amax), "electric"
 
     # -- checkpoint state -------------------------------------------------------------

@@ -6,8 +6,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from .base import Term
 
-class Gravity:
+
+class Gravity(Term):
     name = "gravity"
 
     def __init__(self, g):
@@ -15,6 +17,11 @@ class Gravity:
 
     def acceleration(self, model, ctx):
         return np.broadcast_to(self.g, (model.particles.n, self.g.size))
+
+    def uniform_acceleration(self, model):
+        """g: the PPE's wall ghosts carry its hydrostatic pressure jump
+        (:mod:`sphehd.physics.pressure`)."""
+        return self.g
 
     def max_dt(self, model):
         a = float(np.linalg.norm(self.g))

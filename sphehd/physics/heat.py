@@ -24,14 +24,17 @@ and the predictor, so the Marangoni force sees T^(n+1).
 from __future__ import annotations
 
 import numpy as np
+
 from .. import operators as ops
+from ..errors import SimulationError
 from ..linalg import LinearSolver
+from .base import Term
 
 
-class HeatConduction:
-    """The thermal stage. ``bcs``: side -> ScalarBC for T (sides not given: insulated)."""
+class HeatConduction(Term):
+    """The thermal stage. ``bcs``: side -> ScalarBC for T (sides not given: insulated).
+    The particles carry T, which the shift corrects."""
     name = "heat"
-    carried = ("T",)
 
     def __init__(self, bcs: dict, implicit=False, rtol=1e-8):
         self.bcs = dict(bcs)
@@ -46,7 +49,7 @@ class HeatConduction:
         T = model.particles.fields["T"] if T is None else T
         return ctx.ghosts.extend(T, *self.ghost_map(model, ctx))
 
-    def stage(self, model, ctx):
+    def heat_stage(self, model, ctx):
         p = model.particles
         nl = ctx.nl
         n = nl.n
@@ -69,7 +72,6 @@ class HeatConduction:
                 b = d * T - extra
                 T_new, info = self.solver.solve(A, b, x0=T, b_scale=float(np.linalg.norm(b)))
         if not np.all(np.isfinite(T_new)):
-            from ..errors import SimulationError
             i = int(np.nonzero(~np.isfinite(T_new))[0][0])
             raise SimulationError("non-finite temperature", step=model.step_count + 1,
                                   t=model.time + dt, index=i, position=p.x[i])
@@ -78,9 +80,9 @@ class HeatConduction:
         return info
 
     def carried_fields(self, model, ctx):
-        """Fields that shifting must correct (name -> extended array)."""
-        T_all = getattr(ctx, "T_all", None)
-        return {"T": T_all if T_all is not None else self.extended(model, ctx)}
+        """Fields that shifting must correct (name -> extended array): T^(n+1) of the
+        heat stage."""
+        return {"T": ctx.T_all if ctx.T_all is not None else self.extended(model, ctx)}
 
     def max_dt(self, model):
         if self.implicit:
@@ -92,3 +94,12 @@ class HeatConduction:
             return np.inf, "thermal"
         ratio = float(np.min(rho[pos] * model.prop("cp")[pos] / k[pos]))
         return model.numerics.c_visc * model.h**2 * ratio, "thermal"
+
+    # -- checkpoint state -------------------------------------------------------------
+    def state(self) -> dict:
+        """The implicit solver's state (warm start and AMG hierarchy); none when explicit."""
+        return self.solver.state() if self.solver is not None else {}
+
+    def set_state(self, st: dict) -> None:
+        if self.solver is not None:
+            self.solver.set_state(st)

@@ -23,6 +23,8 @@ from numba import njit, prange
 from .. import operators as ops
 from ..kernels import kernel_consts, w_of_q
 from ..params import ConfigError
+from .base import Term
+from .shifting import tangential_near_interface
 
 
 @njit(parallel=True, cache=True)
@@ -110,26 +112,6 @@ def corrected_curvature(ptr, col, x_all, Fij, nhat_all, rel_all, vol_all, n):
                 s += Binv[a, b] * G[b, a]
         kappa[i] = -s
     return kappa
-
-
-@njit(parallel=True, cache=True)
-def smooth_curvature(ptr, col, w, kappa_all, weight_all, rel_all, n, w0):
-    """kappa~_i = sum_j kappa_j d_j W_ij / sum_j d_j W_ij over reliable j (self included),
-    d = |grad C|: a delta-weighted Shepard average that damps the particle-scale noise of
-    the curvature on disordered interfaces (it grows like R/dx)."""
-    out = np.zeros(n)
-    for i in prange(n):
-        if not rel_all[i]:
-            continue
-        s = w0 * weight_all[i] * kappa_all[i]
-        d = w0 * weight_all[i]
-        for k in range(ptr[i], ptr[i + 1]):
-            j = col[k]
-            if rel_all[j]:
-                s += w[k] * weight_all[j] * kappa_all[j]
-                d += w[k] * weight_all[j]
-        out[i] = s / d if d > 0.0 else kappa_all[i]
-    return out
 
 
 @njit(parallel=True, cache=True)
@@ -327,8 +309,10 @@ def boundary_curvature(ptr, col, x_all, c_all, nhat, reliable, kappa_c, n, dx, s
     return _fill_unfitted(ptr, col, reliable, kappa, fitted, n)
 
 
-class InterfaceGeometry:
-    """Computes ``C``, ``gradC``, ``nhat``, ``reliable`` and ``kappa`` into the step context."""
+class InterfaceGeometry(Term):
+    """Computes ``C``, ``gradC``, ``nhat``, ``reliable`` and ``kappa`` into the step context
+    (the geometry stage), and keeps the particle shift from carrying particles across the
+    interface (the move stage: :func:`sphehd.physics.shifting.tangential_near_interface`)."""
     name = "interface"
 
     def check(self, model):
@@ -337,7 +321,14 @@ class InterfaceGeometry:
                               f"{model.dim}D); allowed here: 'corrected' (the default) "
                               f"or 'adami'")
 
-    def __call__(self, model, ctx):
+    def geometry_stage(self, model, ctx):
+        with model.timer("interface"):
+            self._geometry(model, ctx)
+
+    def shift(self, model, ctx, dr):
+        return tangential_near_interface(ctx, dr, model) if dr is not None else None
+
+    def _geometry(self, model, ctx):
         nl = ctx.nl
         n = nl.n
         g = ctx.ghosts
@@ -359,9 +350,6 @@ class InterfaceGeometry:
         if model.numerics.curvature == "boundary":
             kappa = boundary_curvature(nl.ptr, nl.col, nl.x_all, c[ctx.src_all], nhat,
                                        reliable, kappa, n, model.dx, 2.0 * model.h)
-        if model.numerics.curvature_smoothing:
-            kappa = smooth_curvature(nl.ptr, nl.col, nl.w, kappa[ctx.src_all],
-                                     mag[ctx.src_all], rel_all, n, model.w0)
         ctx.C = C
         ctx.C_all = C_all
         ctx.gradC = gradC

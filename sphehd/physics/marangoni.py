@@ -16,21 +16,24 @@ from __future__ import annotations
 import numpy as np
 
 from .. import operators as ops
+from .base import Term
 
 
-class Marangoni:
+class Marangoni(Term):
+    """Thermocapillary force with gamma_T = d gamma / dT [N/(m K)]; ``heat`` is the
+    model's :class:`sphehd.physics.heat.HeatConduction` (its T ghosts)."""
     name = "marangoni"
 
     def __init__(self, gamma_T, heat):
         self.gamma_T = float(gamma_T)
-        self.heat = heat
+        self.conduction = heat
 
     def force(self, model, ctx):
         """f_M per unit volume, shape (n, dim)."""
         nl = ctx.nl
-        T_all = getattr(ctx, "T_all", None)
+        T_all = ctx.T_all
         if T_all is None:
-            T_all = self.heat.extended(model, ctx)
+            T_all = self.conduction.extended(model, ctx)
         gT = ops.gradient(nl.ptr, nl.col, nl.x_all, nl.Fij, T_all, ctx.vol_all, nl.n,
                           ctx.Linv, True)
         gs = self.gamma_T * gT
@@ -46,6 +49,3 @@ class Marangoni:
 
     def acceleration(self, model, ctx):
         return self.force(model, ctx) / model.particles.rho[:, None]
-
-    def max_dt(self, model):
-        return np.inf, "marangoni"

@@ -6,26 +6,20 @@ velocity-divergence source, discretised by the Laplacian-type operator of
 by V_i so that the matrix is symmetric. Ghosts fold into their sources (SPEC 3-4).
 
 Pressure ghosts: Dirichlet sides give p_g = 2 p_wall - p_s. On Neumann sides
-(``numerics.wall_projection``):
-
-- ``"adjoint"`` (default): p_g = p_s + rho_s (g.n) d_sg, the hydrostatic jump of the body
-  force g only (d_sg the signed distance from source to ghost along the outward normal
-  n), and in the PPE source the ghosts of v* - dt g are reflected (normal component odd,
-  tangential even) while the body part dt g stays even. The wall flux of v* then enters
-  through the source divergence, and the velocity ghosts of the source are the
-  reflection that makes the divergence the (negative) adjoint of the pressure gradient
-  with even pressure ghosts. Without that pairing the projection P = I - dt G L^-1 D/dt
-  is not symmetric and has eigenvalues above 1 at walls: 1.044 on the initial lattice of
-  a closed box, at the two particles next to each corner (1.058 at a particle 0.4 dx
-  from a side wall in SD5 at 64), i.e. a velocity that grows by 4-6 % per step whatever
-  dt, which stops SD5 below resolution 80 and drives Hysing TC1's corner cluster. With
-  ``"adjoint"`` the largest eigenvalue of the same box is 1.004, away from the walls
-  (docs/decisions.md).
-- ``"consistent"``: the projection-consistent gradient of SPEC 3,
-  dp/dn = rho n.(v*_s - v_wall)/dt, i.e. p_g = p_s + rho_s (n.(v*_s - v_wall)/dt) d_sg,
-  with the wall-normal component of v* mirrored as even in the source (so that the flux
-  is not counted twice). Both give an exactly linear hydrostatic pressure under a
-  uniform body force.
+p_g = p_s + rho_s (g.n) d_sg, the hydrostatic jump of the body force g only (d_sg the
+signed distance from source to ghost along the outward normal n), and in the PPE source
+the ghosts of v* - dt g are reflected (normal component odd, tangential even) while the
+body part dt g stays even. The wall flux of v* then enters through the source
+divergence, and the velocity ghosts of the source are the reflection that makes the
+divergence the (negative) adjoint of the pressure gradient with even pressure ghosts.
+Without that pairing the projection P = I - dt G L^-1 D/dt is not symmetric and has
+eigenvalues above 1 at walls: with the projection-consistent ghost pressure of SPEC 3,
+dp/dn = rho n.(v*_s - v_wall)/dt, 1.044 on the initial lattice of a closed box, at the
+two particles next to each corner (1.058 at a particle 0.4 dx from a side wall in SD5 at
+64), i.e. a velocity that grows by 4-6 % per step whatever dt, which stops SD5 below
+resolution 80 and drives Hysing TC1's corner cluster; with the adjoint pairing the
+largest eigenvalue of the same box is 1.004, away from the walls (docs/decisions.md).
+The hydrostatic pressure under a uniform body force is exactly linear.
 
 Pressure force (SPEC 5 step 6): v^(n+1) = v* - dt G(p; 1/rho), the Hu & Adams
 inter-particle form with density-weighted pressure in difference form
@@ -87,25 +81,23 @@ def void_density_error(model, threshold):
 
 
 def body_acceleration(model):
-    """Sum of the uniform body forces (gravity terms) of the model, shape (dim,)."""
+    """Sum of the terms' uniform body accelerations (``Term.uniform_acceleration``),
+    shape (dim,)."""
     g = np.zeros(model.dim)
     for term in model.terms:
-        if getattr(term, "name", "") == "gravity":
-            g += term.g
+        a = term.uniform_acceleration(model)
+        if a is not None:
+            g += a
     return g
 
 
-def pressure_ghost_map(model, ctx, v_star, dt):
-    """(sign, offset) of the pressure on each ghost for this step."""
+def pressure_ghost_map(model, ctx):
+    """(sign, offset) of the pressure on each ghost."""
     g = ctx.ghosts
     sign = np.ones(g.ng)
     offset = np.zeros(g.ng)
     rho_src = model.particles.rho[g.src]
-    adjoint = model.numerics.wall_projection == "adjoint"
-    if adjoint:
-        gb = body_acceleration(model)
-    else:
-        vs = v_star[g.src]
+    gb = body_acceleration(model)
 
     def visit(mask, d, side, xw, xc):
         bc = model.bcs.pressure.get(side, ScalarBC())
@@ -115,12 +107,7 @@ def pressure_ghost_map(model, ctx, v_star, dt):
             return
         out = -1.0 if side.endswith("-") else 1.0          # outward normal n = out * e_d
         dsg = 2.0 * np.abs(xc[:, d] - xw[:, d])
-        if adjoint:
-            offset[mask] += rho_src[mask] * out * gb[d] * dsg
-            return
-        vbc = model.bcs.velocity.get(side, VelocityBC())
-        uw = float(vbc.wall_velocity[d]) if vbc.wall_velocity else 0.0
-        offset[mask] += rho_src[mask] * out * (vs[mask, d] - uw) / dt * dsg
+        offset[mask] += rho_src[mask] * out * gb[d] * dsg
 
     g.walk(model.particles.x[g.src], visit)
     return sign, offset
@@ -129,16 +116,14 @@ def pressure_ghost_map(model, ctx, v_star, dt):
 def source_velocity_map(model, ctx, dt):
     """(sign, offset) of v* on the ghosts for the PPE source divergence.
 
-    ``wall_projection = "adjoint"``: across a Neumann-pressure wall the normal component is
-    odd about the wall velocity plus the body-force part (v_g,n = 2 (u_w,n + dt g_n) -
-    v_n, so that v* - dt g is reflected and dt g stays even) and the tangential ones are
-    even; across a Dirichlet-pressure wall the normal component is even and the tangential
-    ones follow the velocity rules, which is the reflection with the opposite sign, again
-    the adjoint pairing. ``"consistent"``: the normal component is even on every wall."""
+    Across a Neumann-pressure wall the normal component is odd about the wall velocity
+    plus the body-force part (v_g,n = 2 (u_w,n + dt g_n) - v_n, so that v* - dt g is
+    reflected and dt g stays even) and the tangential ones are even; across a
+    Dirichlet-pressure wall the normal component is even and the tangential ones follow
+    the velocity rules, which is the reflection with the opposite sign, again the adjoint
+    pairing."""
     g = ctx.ghosts
     x = model.particles.x
-    if model.numerics.wall_projection != "adjoint":
-        return g.vector_map(x, model.bcs.velocity, normal_even=True)
     dim = model.dim
     gb = body_acceleration(model)
     sign = np.ones((g.ng, dim))
@@ -175,7 +160,7 @@ def assemble_ppe(model, ctx, v_star, dt):
     v_all = g.extend(v_star, sgn, off)
     div = ops.divergence(nl.ptr, nl.col, nl.x_all, nl.Fij, v_all, ctx.vol_all, n,
                          ctx.Linv, model.numerics.grad_correction)
-    psign, poff = pressure_ghost_map(model, ctx, v_star, dt)
+    psign, poff = pressure_ghost_map(model, ctx)
     sign_all = np.concatenate([np.ones(n), psign])
     off_all = np.concatenate([np.zeros(n), poff])
     a_all = 1.0 / ctx.rho_all

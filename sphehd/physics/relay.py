@@ -56,11 +56,19 @@ the gaps stay within 0.06 dx of 1, where without re-lays D / D_2D falls as E0 fa
   -1.25e-3). ``relay_steps = 0`` (the default) spreads each re-lay over 80 % of the
   interval.
 
+:class:`Relay` is the term that does it in the step: it starts a re-lay in the
+post-step stage and adds the gradual one's parts to the shift in the move stage.
+
 Experimental.
 """
 from __future__ import annotations
 
 import numpy as np
+
+from ..diagnostics import interface_points, shepard_points
+from .base import Term
+from .ghost_fluid import star_curve
+from .shifting import fickian_relax
 
 #: samples of the boundary curve per row when placing particles by arc length
 _SAMPLES = 4001
@@ -131,8 +139,6 @@ def relay_band(x, phase, dx, width=3, modes=8, side=1, relax=RELAX_ITERATIONS,
     the boolean mask of the moved particles, and a dict with the particle counts of the
     two halves of the band, the number of rows, and the number of relaxed particles.
     Raises ValueError if the phase region has too few boundary points for the curve."""
-    from ..diagnostics import interface_points
-    from .ghost_fluid import star_curve
     x = np.asarray(x, dtype=np.float64)
     if x.shape[1] != 2:
         raise ValueError("relay_band: 2D positions only")
@@ -168,7 +174,6 @@ def relay_band(x, phase, dx, width=3, modes=8, side=1, relax=RELAX_ITERATIONS,
         moved[idx] = True
         info[name] = int(len(idx))
     if relax > 0:
-        from .shifting import fickian_relax
         rel = x_new - c
         dn = np.hypot(rel[:, 0], rel[:, 1]) - curve(np.arctan2(rel[:, 1], rel[:, 0]))[0]
         even = np.nonzero((np.abs(dn) >= dx) & (np.abs(dn) < (width + 4) * dx))[0]
@@ -183,7 +188,6 @@ def relay_particles(model, width=3, modes=8, relax=RELAX_ITERATIONS):
     positions, then v and the carried fields (Shepard over all old particles) and p
     (over the old particles of each moved particle's phase). Returns the info dict of
     :func:`relay_band`."""
-    from ..diagnostics import shepard_points
     p = model.particles
     x_old = p.x.copy()
     x_new, moved, info = relay_band(x_old, p.phase, model.dx, width, modes, relax=relax,
@@ -216,25 +220,28 @@ class GradualRelay:
     correction (:mod:`sphehd.physics.shifting`) instead of an interpolation and the
     arrangement changes by 0.02-0.12 dx / ``steps`` per step instead of at once (see the
     module docstring). (Pulling the particles toward fixed target points instead
-    anchored the band against the flow: SD1 at 48 deformed 43 % less.) Kept in the
-    model's state, so a checkpoint taken in the middle of one restarts it exactly."""
+    anchored the band against the flow: SD1 at 48 deformed 43 % less.) The parts go to
+    the steps that start at step counts ``start`` ... ``start + steps - 1``, so the count
+    of parts left follows the model's step count (a step undone by the blow-up guard
+    gives its part back)."""
 
-    def __init__(self, offset, steps, steps_left=None):
+    def __init__(self, offset, steps, start):
         self.offset = np.asarray(offset, dtype=np.float64)
         self.steps = max(int(steps), 1)
-        self.steps_left = self.steps if steps_left is None else int(steps_left)
+        self.start = int(start)
 
-    def shift(self, model, dr):
-        """Adds this step's part to ``dr`` (created if None); returns it. After the last
-        part the re-lay takes itself off the model (``model.relay_shift = None``)."""
-        if self.steps_left <= 0:
+    def parts_left(self, step_count) -> int:
+        """Parts not yet applied when the model has taken ``step_count`` steps."""
+        return int(min(max(self.start + self.steps - step_count, 0), self.steps))
+
+    def add_part(self, step_count, dr, x):
+        """``dr`` ((n, dim) or None) with the part of the step that starts at
+        ``step_count`` added (``x``: the positions, for the shape of a new ``dr``)."""
+        if not self.start <= step_count < self.start + self.steps:
             return dr
         sel = np.isfinite(self.offset[:, 0])
-        dr = np.zeros_like(model.particles.x) if dr is None else dr.copy()
+        dr = np.zeros_like(x) if dr is None else dr.copy()
         dr[sel] += self.offset[sel] / self.steps
-        self.steps_left -= 1
-        if self.steps_left == 0 and getattr(model, "relay_shift", None) is self:
-            model.relay_shift = None      # done: nothing is left on the model
         return dr
 
 
@@ -242,13 +249,100 @@ def _kernel_args(model):
     return {"h_over_dx": model.h / model.dx, "kernel": model.numerics.kernel}
 
 
-def start_gradual_relay(model, steps, width=3, modes=8, relax=RELAX_ITERATIONS):
-    """Computes the band's new rows (:func:`relay_band`) and sets ``model.relay_shift``
-    to move the particles onto them over ``steps`` steps; returns the info dict."""
-    x = model.particles.x
-    x_new, moved, info = relay_band(x, model.particles.phase, model.dx, width, modes,
-                                    relax=relax, **_kernel_args(model))
-    offset = np.full_like(x_new, np.nan)
-    offset[moved] = x_new[moved] - x[moved]
-    model.relay_shift = GradualRelay(offset, steps)
-    return info
+class Relay(Term):
+    """Re-lays the interface band every ``every`` seconds of simulated time (the
+    post-step stage), at once (``steps = 1``: :func:`relay_particles`) or spread over
+    ``steps`` steps (:class:`GradualRelay`, added to the shift in the move stage);
+    ``steps = 0`` spreads each re-lay over 80 % of the interval at the step's dt.
+    ``width``, ``modes``, ``relax``: see :func:`relay_band`.
+
+    State (checkpoint): the time of the next re-lay, the gradual re-lay under way and,
+    until the step after a re-lay's start, what it replaced: a step undone by the
+    blow-up guard (:meth:`sphehd.model.Model.restore_point`) takes its re-lay back.
+    """
+    name = "relay"
+
+    def __init__(self, every, steps=0, width=3, modes=8, relax=RELAX_ITERATIONS):
+        if not every > 0:
+            raise ValueError(f"relay: every = {every!r} must be > 0 (s)")
+        self.every = float(every)
+        self.steps = int(steps)
+        self.width = int(width)
+        self.modes = int(modes)
+        self.relax = int(relax)
+        self.next_time = self.every
+        self.gradual: GradualRelay | None = None
+        self.last_start = -1          # step count at the last re-lay
+        self._before = None           # (next_time, gradual, last_start) before it
+
+    def _follow(self, model):
+        """Take back a re-lay begun after a step that the model no longer has."""
+        if self._before is not None and model.step_count < self.last_start:
+            self.next_time, self.gradual, self.last_start = self._before
+            self._before = None
+
+    def shift(self, model, ctx, dr):
+        self._follow(model)
+        if self.gradual is None:
+            return dr
+        return self.gradual.add_part(model.step_count, dr, model.particles.x)
+
+    def post_step(self, model, ctx):
+        self._follow(model)
+        t = model.time
+        k = model.step_count
+        if self._before is not None and k > self.last_start:
+            self._before = None          # the step of the last re-lay can no longer go back
+        if self.gradual is not None and k > self.gradual.start + self.gradual.steps:
+            self.gradual = None          # done, and its last step with it
+        # due by the rule of a simulation callback with every_time (Simulation._run_callbacks)
+        if t < self.next_time - 1e-12 * max(1.0, abs(self.next_time)):
+            return
+        self._before = (self.next_time, self.gradual, self.last_start)
+        while self.next_time <= t + 1e-12 * max(1.0, abs(t)):
+            self.next_time += self.every
+        self.last_start = k
+        steps = self.steps
+        if steps == 0:
+            steps = max(1, int(0.8 * self.every / model.last_info.dt))
+        if steps > 1:
+            x = model.particles.x
+            x_new, moved, _ = relay_band(x, model.particles.phase, model.dx, self.width,
+                                         self.modes, relax=self.relax, **_kernel_args(model))
+            offset = np.full_like(x_new, np.nan)
+            offset[moved] = x_new[moved] - x[moved]
+            self.gradual = GradualRelay(offset, steps, k)
+        else:
+            relay_particles(model, width=self.width, modes=self.modes, relax=self.relax)
+
+    # -- checkpoint state -------------------------------------------------------------
+    def state(self) -> dict:
+        st = {"next_time": self.next_time, "last_start": self.last_start}
+        st.update(_gradual_state(self.gradual, ""))
+        if self._before is not None:
+            next_time, gradual, last_start = self._before
+            st.update({"before_next_time": next_time, "before_last_start": last_start},
+                      **_gradual_state(gradual, "before_"))
+        return st
+
+    def set_state(self, st: dict) -> None:
+        self.next_time = float(st["next_time"])
+        self.last_start = int(st["last_start"])
+        self.gradual = _gradual_from(st, "")
+        self._before = None
+        if "before_next_time" in st:
+            self._before = (float(st["before_next_time"]), _gradual_from(st, "before_"),
+                            int(st["before_last_start"]))
+
+
+def _gradual_state(g, prefix) -> dict:
+    if g is None:
+        return {}
+    return {prefix + "offset": g.offset, prefix + "steps": g.steps, prefix + "start": g.start}
+
+
+def _gradual_from(st, prefix):
+    if prefix + "offset" not in st:
+        return None
+    return GradualRelay(st[prefix + "offset"], int(st[prefix + "steps"]),
+                        int(st[prefix + "start"]))

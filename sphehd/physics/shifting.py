@@ -5,18 +5,20 @@ dx, summed over fluid neighbours and ghosts (so walls repel). Shifting moves par
 not the fluid: the fields they carry are corrected to the new positions by
 psi += dr . grad psi (Xu et al. 2009). The interface-aware form (two phases): particles
 that could be carried across the interface keep only the tangential part (I - n n) dr
-(SPEC 6). By default these are only the particles with a particle of the other phase
-within 1.5 dx (``interface_shift_band = "contact"``); making the whole band of reliable
-normals (2h each side) tangential-only let voids open inside the Hysing bubble, which
-blew up at t = 1.0-1.3 (resolutions 48 and 80), while with the contact band resolution 48
-reaches t = 1.5 with the centroid within 0.04 % of Basilisk.
+(SPEC 6). These are the particles with a particle of the other phase within
+``numerics.interface_contact`` = 1.5 dx: making the whole band of reliable normals (2h
+each side) tangential-only let voids open inside the Hysing bubble, which blew up at
+t = 1.0-1.3 (resolutions 48 and 80), while with the contact band resolution 48 reaches
+t = 1.5 with the centroid within 0.04 % of Basilisk.
 """
 from __future__ import annotations
 
 import numpy as np
 from numba import njit, prange
+from scipy.spatial import cKDTree
 
 from .. import operators as ops
+from ..kernels import F as kernel_F
 
 
 def xu_shift(model, ctx, vmax, dt):
@@ -37,9 +39,6 @@ def fickian_relax(x, move, dx, iterations=40, h_over_dx=1.5, kernel="wendland", 
     or re-laid (the ring-lattice seam of the drop cases, the edges of a re-laid interface
     band: :mod:`sphehd.physics.relay`). Plain NumPy / SciPy, for a set-up step, not for
     every time step."""
-    from scipy.spatial import cKDTree
-
-    from ..kernels import F as kernel_F
     x = np.array(x, dtype=np.float64)
     move = np.asarray(move, dtype=np.int64)
     if move.size == 0 or iterations <= 0:
@@ -151,20 +150,13 @@ def next_to_other_phase(ptr, col, x_all, phase_all, n, dist, rows):
     return out
 
 
-def tangential_near_interface(ctx, dr, model=None):
+def tangential_near_interface(ctx, dr, model):
     """(I - n n) dr for the particles that could cross the interface: those with a reliable
-    normal (``interface_shift_band = "reliable"``, the band of 2h each side) or only those
-    with a particle of the other phase within ``interface_contact`` dx (``"contact"``);
-    ``"none"`` leaves dr as it is (a study option: the low-field drift measures the same
-    without the restriction)."""
-    band = model.numerics.interface_shift_band if model is not None else "reliable"
-    if band == "none":
-        return dr
-    rel = ctx.reliable
-    if band == "contact":
-        nl = ctx.nl
-        rel = next_to_other_phase(nl.ptr, nl.col, nl.x_all, model.particles.phase[ctx.src_all],
-                                  nl.n, model.numerics.interface_contact * model.dx, rel)
+    normal and a particle of the other phase within ``numerics.interface_contact`` dx."""
+    nl = ctx.nl
+    rel = next_to_other_phase(nl.ptr, nl.col, nl.x_all, model.particles.phase[ctx.src_all],
+                              nl.n, model.numerics.interface_contact * model.dx,
+                              ctx.reliable)
     nh = ctx.nhat[rel]
     d = dr[rel]
     dr = dr.copy()

@@ -23,6 +23,7 @@ import numpy as np
 from numba import njit, prange
 
 from ..operators import store_corrected
+from .base import Term
 
 
 @njit(parallel=True, cache=True)
@@ -57,7 +58,7 @@ def csf_balanced(ptr, col, x_all, Fij, C_all, kappa_all, rel_all, vol_all, rho_a
     return out
 
 
-class SurfaceTension:
+class SurfaceTension(Term):
     """Normal capillary force with surface tension ``gamma`` [N/m], or
     gamma(T) = gamma + gamma_T (T - T0) (Eotvos rule, SPEC 1) when ``gamma_T`` is given and
     the particles carry T (the pair value gamma_ij is the mean of the two particles')."""
@@ -75,7 +76,8 @@ class SurfaceTension:
             g = np.full(n, self.gamma)
         else:
             # T^(n+1) of this step's thermal stage when it ran, else the particles' T
-            T = getattr(ctx, "pending", {}).get("T", model.particles.fields["T"])
+            T = model.particles.fields["T"] if ctx is None else \
+                ctx.pending.get("T", model.particles.fields["T"])
             g = self.gamma + self.gamma_T * (T - self.T0)
         return g[ctx.src_all] if ctx is not None else g
 

@@ -43,13 +43,14 @@ from __future__ import annotations
 import numpy as np
 
 from .. import operators as ops
+from ..linalg import LinearSolver, ParallelMatrix, solve_coupled
+from .base import Term
 
 
-class Viscosity:
+class Viscosity(Term):
     name = "viscous"
 
     def __init__(self):
-        from ..linalg import LinearSolver
         self.solver = LinearSolver("viscous", method="cg", rtol=1e-8)   # implicit mode only
 
     def acceleration(self, model, ctx):
@@ -59,7 +60,7 @@ class Viscosity:
             # implicit_step takes the weight theta at the new velocity, this the rest
             weight = 1.0 - model.numerics.viscous_theta
             if weight == 0.0:
-                return np.zeros((nl.n, model.dim))
+                return None
         lap = ops.laplacian(nl.ptr, nl.col, nl.x_all, nl.Fij, ctx.v_all, ctx.vol_all,
                             ctx.mu_all, nl.n, model.dim, True)
         acc = lap / ctx.rho_all[: nl.n, None]
@@ -76,9 +77,8 @@ class Viscosity:
         if form not in ("full", "full_weighted") or len({f.mu for f in model.fluids}) <= 1:
             return None
         # once per step: Crank-Nicolson asks for it in acceleration and implicit_step
-        cached = getattr(ctx, "grad_mu_cache", None)
-        if cached is not None:
-            return cached[0]
+        if ctx.grad_mu is not None:
+            return ctx.grad_mu[0]
         nl = ctx.nl
         if form == "full":
             gmu = ops.gradient(nl.ptr, nl.col, nl.x_all, nl.Fij, ctx.mu_all,
@@ -92,7 +92,7 @@ class Viscosity:
                                         ctx.mu_all, ctx.vol_all, 1.0 / ctx.rho_all, nl.n,
                                         ctx.Linv, True)
         gmu = gmu if ops.max_norm(gmu) > 0 else None
-        ctx.grad_mu_cache = (gmu,)
+        ctx.grad_mu = (gmu,)
         return gmu
 
     @staticmethod
@@ -109,7 +109,8 @@ class Viscosity:
         return out
 
     def implicit_step(self, model, ctx, v_pred, dt):
-        """Backward-Euler viscous step of the predicted velocity; returns (v*, [infos]).
+        """Backward-Euler viscous step of the predicted velocity with
+        ``numerics.viscous_implicit`` (else v_pred as it is); returns (v*, [infos]).
 
         With ``hu_adams`` (or one viscosity) one SPD system per component. With the full
         forms the grad(mu).grad(v)^T term couples the components: the step solves
@@ -120,8 +121,13 @@ class Viscosity:
         With ``numerics.viscous_theta`` = theta < 1 (0.5: Crank-Nicolson) the term is
         split as theta at v* and 1 - theta at v^n (the latter in :meth:`acceleration`):
         divided by theta, the implicit part is this step with dt replaced by theta dt."""
-        from ..linalg import ParallelMatrix, solve_coupled
-        dt = model.numerics.viscous_theta * dt
+        if not model.numerics.viscous_implicit:
+            return v_pred, []
+        with model.timer("viscous_implicit"):
+            return self._implicit_step(model, ctx, v_pred, model.numerics.viscous_theta * dt)
+
+    def _implicit_step(self, model, ctx, v_pred, dt):
+        """:meth:`implicit_step` with the implicit weight folded into ``dt``."""
         p = model.particles
         n, dim = v_pred.shape
         diag = p.vol * p.rho / dt
@@ -180,3 +186,11 @@ class Viscosity:
             ratio = min(ratio, min(f.rho for f in model.fluids) /
                         max(f.mu for f in model.fluids))
         return model.numerics.c_visc * model.h**2 * ratio, "viscous"
+
+    # -- checkpoint state -------------------------------------------------------------
+    def state(self) -> dict:
+        """The implicit solver's state (warm start and AMG hierarchy)."""
+        return self.solver.state()
+
+    def set_state(self, st: dict) -> None:
+        self.solver.set_state(st)
