@@ -18,14 +18,11 @@ Definitions:
 """
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from numba import njit, prange
-from scipy.spatial import cKDTree
 
 from .kernels import KERNEL_CODES, kernel_consts, w_of_q
-from .neighbors import _bin
+from .neighbors import neighbors_of_points
 
 
 def drop_mask(model):
@@ -109,60 +106,45 @@ def colour_grid(model, spacing=None, pad=0.0, window=None):
 
 
 @njit(parallel=True, cache=True)
-def _shepard_points(x, vals, pts, h, kind):
-    """Shepard sums at points from a cell list of the particles (cells of side 2h): each
-    point scans its 3 x 3 cells and writes only its own row."""
-    n, dim = x.shape
+def _shepard_sums(ptr, col, x, vals, pts, h, kind):
+    """sum_j W_qj vals_j / sum_j W_qj over the CSR neighbours of each point q (NaN
+    where the sum of W is 0); writes only row q."""
+    m, dim = pts.shape
     nv = vals.shape[1]
-    m = pts.shape[0]
-    rc = 2.0 * h
     inv_h, cw, _ = kernel_consts(kind, h, dim)
-    out = np.full((m, nv), np.nan)
-    if n == 0:
-        return out
-    lo0, lo1 = x[:, 0].min(), x[:, 1].min()
-    ncx = int((x[:, 0].max() - lo0) / rc) + 1
-    ncy = int((x[:, 1].max() - lo1) / rc) + 1
-    lo = np.empty(2)
-    lo[0], lo[1] = lo0, lo1
-    ncell = np.empty(2, dtype=np.int64)     # (np.array([...]) twice in one parallel
-    ncell[0], ncell[1] = ncx, ncy           # function trips a Numba 0.68 rewrite pass)
-    _, order, start = _bin(x, lo, rc, ncell)
+    out = np.empty((m, nv))
     for q in prange(m):
-        px, py = pts[q, 0], pts[q, 1]
-        cx = int(math.floor((px - lo0) / rc))
-        cy = int(math.floor((py - lo1) / rc))
         den = 0.0
-        num = np.zeros(nv)
-        for jy in range(max(cy - 1, 0), min(cy + 2, ncy)):
-            for jx in range(max(cx - 1, 0), min(cx + 2, ncx)):
-                k = jy * ncx + jx
-                for s in range(start[k], start[k + 1]):
-                    j = order[s]
-                    d0 = px - x[j, 0]
-                    d1 = py - x[j, 1]
-                    r = math.sqrt(d0 * d0 + d1 * d1)
-                    if r <= rc:
-                        w = w_of_q(kind, r * inv_h, cw)
-                        den += w
-                        for c in range(nv):
-                            num[c] += w * vals[j, c]
-        if den > 0.0:
+        for c in range(nv):
+            out[q, c] = 0.0
+        for k in range(ptr[q], ptr[q + 1]):
+            j = col[k]
+            r2 = 0.0
+            for d in range(dim):
+                t = pts[q, d] - x[j, d]
+                r2 += t * t
+            w = w_of_q(kind, np.sqrt(r2) * inv_h, cw)
+            den += w
             for c in range(nv):
-                out[q, c] = num[c] / den
+                out[q, c] += w * vals[j, c]
+        for c in range(nv):
+            out[q, c] = out[q, c] / den if den > 0.0 else np.nan
     return out
 
 
 def shepard_points(x, vals, points, h, kind):
-    """(m, k) Shepard averages of the (n, k) particle values ``vals`` at (m, 2) ``points``
-    (support 2h, kernel code ``kind``); NaN where no particle is within reach. A Numba
-    cell-list gather: the drop-window colour grid of SD1 at 240 took 60 ms with SciPy's
-    KD-tree distance matrix and takes 9.5 ms on two threads (16.5 ms on one)."""
+    """(m, k) Shepard averages of the (n, k) particle values ``vals`` at (m, dim)
+    ``points`` (support 2h, kernel code ``kind``); NaN where no particle is within reach.
+    The neighbours come from :func:`sphehd.neighbors.neighbors_of_points` (a drop-window
+    colour grid of SD1 at 240, 67k points over 58k particles, on one thread: 60 ms with
+    SciPy's KD-tree distance matrix, 23 ms with a cell-list loop that sums as it scans,
+    39 ms as neighbour list, then sum)."""
     x = np.ascontiguousarray(x, dtype=np.float64)
-    if x.shape[1] != 2:
-        raise ValueError("shepard_points: 2D positions only")
-    return _shepard_points(x, np.ascontiguousarray(vals, dtype=np.float64),
-                           np.ascontiguousarray(points, dtype=np.float64), float(h), int(kind))
+    points = np.ascontiguousarray(points, dtype=np.float64)
+    h = float(h)
+    ptr, col = neighbors_of_points(points, x, 2.0 * h)
+    return _shepard_sums(ptr, col, x, np.ascontiguousarray(vals, dtype=np.float64), points,
+                         h, int(kind))
 
 
 def shepard_at(x, values, points, h, kernel="wendland"):
@@ -235,17 +217,26 @@ def interface_points(x, phase, dx, side=1, pair_max=INTERFACE_PAIR_MAX, tol=0.5)
     if not ins.any() or ins.all():
         return np.empty((0, x.shape[1]))
     xi, xo = x[ins], x[~ins]
-    ti, to = cKDTree(xi), cKDTree(xo)
-    di, _ = to.query(xi)            # each member's nearest distance to the other phase
-    do, _ = ti.query(xo)
-    near = di < pair_max * dx
-    idx = np.nonzero(near)[0]
-    pairs = to.query_ball_point(xi[idx], pair_max * dx)
-    a = np.repeat(idx, [len(q) for q in pairs])
-    b = np.fromiter((j for q in pairs for j in q), dtype=np.int64, count=len(a))
-    r = np.linalg.norm(xi[a] - xo[b], axis=1)
-    keep = (r <= di[a] + tol * dx) & (r <= do[b] + tol * dx)
+    rmax = pair_max * dx
+    a, b, r = _pairs_within(xi, xo, rmax)
+    di = np.full(len(xi), np.inf)   # nearest distance to the other phase (inf beyond rmax)
+    do = np.full(len(xo), np.inf)
+    np.minimum.at(di, a, r)
+    np.minimum.at(do, b, r)
+    keep = (di[a] < rmax) & (r <= di[a] + tol * dx) & (r <= do[b] + tol * dx)
     return 0.5 * (xi[a[keep]] + xo[b[keep]])
+
+
+def _pairs_within(xa, xb, rmax):
+    """(a, b, r): every pair of a point of ``xa`` and one of ``xb`` with r = |xa_a - xb_b|
+    <= rmax, ordered by a, then b."""
+    ptr, col = neighbors_of_points(xa, xb, rmax * (1.0 + 1e-9))
+    a = np.repeat(np.arange(len(xa)), np.diff(ptr))
+    r = np.linalg.norm(xa[a] - xb[col], axis=1)
+    sel = r <= rmax
+    a, b, r = a[sel], col[sel], r[sel]
+    o = np.lexsort((b, a))
+    return a[o], b[o], r[o]
 
 
 def first_rows(x, phase, dx, axis=1, half_width=10.0, side=1):
@@ -335,10 +326,9 @@ def count_fragments(model, min_particles=5):
     x = model.particles.x[m]
     if x.shape[0] == 0:
         return 0
-    pairs = cKDTree(x).query_pairs(1.5 * model.dx, output_type="ndarray")
     import scipy.sparse as sp
-    G = sp.coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])),
-                      shape=(x.shape[0], x.shape[0]))
+    ptr, col = neighbors_of_points(x, x, 1.5 * model.dx)
+    G = sp.csr_matrix((np.ones(len(col)), col, ptr), shape=(x.shape[0], x.shape[0]))
     ncomp, labels = connected_components(G, directed=False)
     sizes = np.bincount(labels)
     return int(np.sum(sizes >= min_particles))

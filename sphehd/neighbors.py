@@ -8,22 +8,26 @@ vectors x_ij = x_i - x_j and distances come from the positions ``x_all`` it keep
 pair loops are faster that way and a pair costs 12 bytes instead of 36). ``dx``, ``r``,
 ``dwdr`` and ``w`` are computed on first use (tests, diagnostics).
 
-Algorithm: points are binned into cells of side ``rc`` (the kernel support), sorted by
-cell with a stable counting sort, and each row scans the 3^dim surrounding cells twice
-(count, then fill) in parallel; each pass writes only its own row (gather, DESIGN
-principle 5). In 2D the scan reads a cell-sorted copy of the positions, where the three
-cells of a cell row are one contiguous run (count 8.8 -> 2.6 ms, fill 13.8 -> 9.9 ms at
-58k particles).
+Algorithm, in 2D and 3D alike: points are binned into cells of side at least ``rc``
+(the kernel support), x the fastest-varying cell index, sorted by cell with a stable
+counting sort and copied in that order. A query scans the 3^dim cells around its own
+cell: the three cells along x of each of the 3^(dim - 1) cell rows are one contiguous
+run of the sorted copy. Two passes, count then fill, run in parallel and write only
+their own row (gather, DESIGN principle 5); the distance test is added, not branched on.
+Against scanning cell by cell through the unsorted positions: 2D at 58k particles,
+count 8.8 -> 2.6 ms and fill 13.8 -> 9.9 ms; 3D at 27k on one thread, 204 -> 100 ms.
+:func:`neighbors_of_points` is the same search for points that are not among the binned
+ones (diagnostics, interpolation).
 """
 from __future__ import annotations
 
-import itertools
 from dataclasses import dataclass, field
 
 import numpy as np
 from numba import njit, prange
 
 from .kernels import F_of_q, kernel_consts, w_of_q
+from .operators import check_dim, pair_r2, stack_vector
 
 
 @dataclass
@@ -87,20 +91,18 @@ class NeighborList:
 
 @njit(cache=True)
 def _bin(x_all, lo, cell, ncell):
+    """Stable counting sort of the points by cell (cell c of coordinate d holds
+    lo[d] + c cell <= x_d < lo[d] + (c + 1) cell, the outer cells clamped): (coords,
+    order, start), the points of linear cell c being order[start[c]:start[c + 1]] and
+    coords (n_all, dim) each point's cell."""
     n_all, dim = x_all.shape
+    coords = _cells_of(x_all, lo, cell, ncell)
     cid = np.empty(n_all, dtype=np.int64)
-    coords = np.empty((n_all, dim), dtype=np.int64)
     for i in range(n_all):
         lin = 0
         stride = 1
         for d in range(dim):
-            c = int((x_all[i, d] - lo[d]) / cell)
-            if c < 0:
-                c = 0
-            if c >= ncell[d]:
-                c = ncell[d] - 1
-            coords[i, d] = c
-            lin += c * stride
+            lin += coords[i, d] * stride
             stride *= ncell[d]
         cid[i] = lin
     ntot = 1
@@ -111,7 +113,7 @@ def _bin(x_all, lo, cell, ncell):
         start[cid[i] + 1] += 1
     for c in range(ntot):
         start[c + 1] += start[c]
-    # stable counting sort by cell (O(n); the merge sort it replaces took 3 ms at 58k)
+    # O(n) (a merge sort took 3 ms at 58k)
     fill = start[:-1].copy()
     order = np.empty(n_all, dtype=np.uint32)
     for i in range(n_all):
@@ -120,82 +122,165 @@ def _bin(x_all, lo, cell, ncell):
     return coords, order, start
 
 
-@njit(parallel=True, cache=True)
-def _count(x_all, n, coords, order, start, ncell, offsets, rc2):
-    dim = x_all.shape[1]
-    counts = np.zeros(n, dtype=np.int64)
-    for i in prange(n):
-        c = 0
-        for o in range(offsets.shape[0]):
-            lin = 0
-            stride = 1
-            ok = True
+@njit(cache=True)
+def _cells_of(x, lo, cell, ncell):
+    """(m, dim) cell of each point, clamped to the grid."""
+    m, dim = x.shape
+    coords = np.empty((m, dim), dtype=np.int64)
+    for i in range(m):
+        for d in range(dim):
+            c = int((x[i, d] - lo[d]) / cell)
+            if c < 0:
+                c = 0
+            if c >= ncell[d]:
+                c = ncell[d] - 1
+            coords[i, d] = c
+    return coords
+
+
+@njit(cache=True, inline="always")
+def _scan(xq, cq, q, xs, start, ncell, rc2, skip, cand, store, dim):
+    """Number of points of the sorted copy ``xs`` closer than sqrt(rc2) to query ``q`` (in
+    cell ``cq[q]``) but its own point (sorted position ``skip``, -1: none); with ``store``
+    their sorted positions go to ``cand``. The test is added, not branched on: on
+    disordered particles the branch was mispredicted so often that the 2D count took
+    8.2 ms instead of 2.1 (40k, Taylor-Green after 300 steps)."""
+    xi = stack_vector(3, np.float64)
+    c0 = stack_vector(3, np.int64)
+    c1 = stack_vector(3, np.int64)
+    cc = stack_vector(3, np.int64)      # cell of the current run, cc[0] unused
+    nrun = 1
+    for d in range(dim):
+        xi[d] = xq[q, d]
+        c0[d] = max(cq[q, d] - 1, 0)
+        c1[d] = min(cq[q, d] + 1, ncell[d] - 1)
+        cc[d] = c0[d]
+        if d > 0:
+            nrun *= c1[d] - c0[d] + 1
+    m = 0
+    for t in range(nrun):
+        row = 0             # linear index of cell (0, cc[1], ..., cc[dim - 1])
+        stride = 1
+        for d in range(1, dim):
+            stride *= ncell[d - 1]
+            row += cc[d] * stride
+        for k in range(start[row + c0[0]], start[row + c1[0] + 1]):
+            r2 = 0.0
             for d in range(dim):
-                cc = coords[i, d] + offsets[o, d]
-                if cc < 0 or cc >= ncell[d]:
-                    ok = False
-                    break
-                lin += cc * stride
-                stride *= ncell[d]
-            if not ok:
-                continue
-            for k in range(start[lin], start[lin + 1]):
-                j = order[k]
-                if j == i:
-                    continue
-                r2 = 0.0
-                for d in range(dim):
-                    t = x_all[i, d] - x_all[j, d]
-                    r2 += t * t
-                if r2 < rc2:
-                    c += 1
-        counts[i] = c
+                e = xi[d] - xs[k, d]
+                r2 += e * e
+            if store:
+                cand[m] = k
+                m += (r2 < rc2) & (k != skip)
+            else:
+                m += r2 < rc2
+        for d in range(1, dim):     # next run: cc[1] fastest
+            if cc[d] < c1[d]:
+                cc[d] += 1
+                break
+            cc[d] = c0[d]
+    if not store and skip >= 0:
+        m -= 1              # the query's own point, at r = 0
+    return m
+
+
+@njit(parallel=True, cache=True)
+def _count(xq, cq, own, xs, start, ncell, rc2):
+    """Number of neighbours of each query (its own point ``own`` excepted; -1: none)."""
+    m, dim = xq.shape
+    check_dim(dim)
+    counts = np.empty(m, dtype=np.int64)
+    cand = np.empty(0, dtype=np.int64)      # not written
+    for q in prange(m):
+        if dim == 2:
+            counts[q] = _scan(xq, cq, q, xs, start, ncell, rc2, own[q], cand, False, 2)
+        else:
+            counts[q] = _scan(xq, cq, q, xs, start, ncell, rc2, own[q], cand, False, 3)
     return counts
 
 
+@njit(cache=True)
+def _max_occupancy(start):
+    m = 0
+    for c in range(start.shape[0] - 1):
+        m = max(m, start[c + 1] - start[c])
+    return m
+
+
 @njit(parallel=True, cache=True)
-def _fill(x_all, n, coords, order, start, ncell, offsets, rc2, ptr, h, kind, col, fo,
-          w0, sumw, want_xu, xu):
-    dim = x_all.shape[1]
-    inv_h, cw, cf = kernel_consts(kind, h, dim)
-    for i in prange(n):
-        c = ptr[i]
-        s = w0
-        g = np.zeros(dim)
-        for o in range(offsets.shape[0]):
-            lin = 0
-            stride = 1
-            ok = True
-            for d in range(dim):
-                cc = coords[i, d] + offsets[o, d]
-                if cc < 0 or cc >= ncell[d]:
-                    ok = False
-                    break
-                lin += cc * stride
-                stride *= ncell[d]
-            if not ok:
-                continue
-            for k in range(start[lin], start[lin + 1]):
-                j = order[k]
-                if j == i:
-                    continue
-                r2 = 0.0
-                for d in range(dim):
-                    t = x_all[i, d] - x_all[j, d]
-                    r2 += t * t
-                if r2 < rc2:
-                    r = np.sqrt(r2)
-                    col[c] = j
-                    fo[c] = F_of_q(kind, r * inv_h, cf)
-                    s += w_of_q(kind, r * inv_h, cw)
-                    if want_xu:
-                        for d in range(dim):
-                            g[d] += (x_all[i, d] - x_all[j, d]) / (r2 * r)
-                    c += 1
-        sumw[i] = s
+def _fill_columns(xq, cq, own, xs, order, start, ncell, rc2, ptr, col):
+    """Fill pass of :func:`neighbors_of_points`: the columns only."""
+    m, dim = xq.shape
+    check_dim(dim)
+    size = 3**dim * _max_occupancy(start) + 1
+    nchunk = max(1, min(m, 512))
+    for ch in prange(nchunk):
+        cand = np.empty(size, dtype=np.int64)
+        for q in range(ch * m // nchunk, (ch + 1) * m // nchunk):
+            if dim == 2:
+                c = _scan(xq, cq, q, xs, start, ncell, rc2, own[q], cand, True, 2)
+            else:
+                c = _scan(xq, cq, q, xs, start, ncell, rc2, own[q], cand, True, 3)
+            for t in range(c):
+                col[ptr[q] + t] = order[cand[t]]
+
+
+@njit(cache=True, inline="always")
+def _fill_row(xq, cq, i, own, xs, order, start, ncell, rc2, ptr, kind, inv_h, cw, cf, col,
+              fo, w0, sumw, want_xu, xu, cand, dim):
+    m = _scan(xq, cq, i, xs, start, ncell, rc2, own[i], cand, True, dim)
+    xi = stack_vector(3, np.float64)
+    e = stack_vector(3, np.float64)
+    g = stack_vector(3, np.float64)
+    for d in range(dim):
+        xi[d] = xq[i, d]
+        g[d] = 0.0
+    c = ptr[i]
+    s = w0
+    for t in range(m):
+        k = cand[t]
+        r2 = 0.0
+        for d in range(dim):
+            e[d] = xi[d] - xs[k, d]
+            r2 += e[d] * e[d]
+        r = np.sqrt(r2)
+        q = r * inv_h
+        col[c] = order[k]
+        fo[c] = F_of_q(kind, q, cf)
+        s += w_of_q(kind, q, cw)
         if want_xu:
+            ir3 = 1.0 / (r2 * r)
             for d in range(dim):
-                xu[i, d] = g[d]
+                g[d] += e[d] * ir3
+        c += 1
+    sumw[i] = s
+    if want_xu:
+        for d in range(dim):
+            xu[i, d] = g[d]
+
+
+@njit(parallel=True, cache=True)
+def _fill(xq, cq, own, xs, order, start, ncell, rc2, ptr, h, kind, col, fo, w0, sumw,
+          want_xu, xu):
+    """Fill pass of :func:`build_neighbors`: the candidates in range are first collected
+    without branching into a scratch list of the chunk, then written. While r_ij is at
+    hand it also sums ``sumw[i] = w0 + sum_j W_ij`` and, with ``want_xu``,
+    ``xu[i] = sum_j x_ij / r_ij^3`` (the density and the shifting sums: separate passes
+    cost 3 ms each at 58k)."""
+    n, dim = xq.shape
+    check_dim(dim)
+    size = 3**dim * _max_occupancy(start) + 1
+    nchunk = max(1, min(n, 512))
+    inv_h, cw, cf = kernel_consts(kind, h, dim)
+    for ch in prange(nchunk):
+        cand = np.empty(size, dtype=np.int64)
+        for i in range(ch * n // nchunk, (ch + 1) * n // nchunk):
+            if dim == 2:
+                _fill_row(xq, cq, i, own, xs, order, start, ncell, rc2, ptr, kind, inv_h,
+                          cw, cf, col, fo, w0, sumw, want_xu, xu, cand, 2)
+            else:
+                _fill_row(xq, cq, i, own, xs, order, start, ncell, rc2, ptr, kind, inv_h,
+                          cw, cf, col, fo, w0, sumw, want_xu, xu, cand, 3)
 
 
 @njit(parallel=True, cache=True)
@@ -204,17 +289,7 @@ def _kernel_of_pairs(ptr, col, x_all, n, h, kind, out):
     inv_h, cw, _ = kernel_consts(kind, h, dim)
     for i in prange(n):
         for k in range(ptr[i], ptr[i + 1]):
-            j = col[k]
-            if dim == 2:
-                t0 = x_all[i, 0] - x_all[j, 0]
-                t1 = x_all[i, 1] - x_all[j, 1]
-                r2 = t0 * t0 + t1 * t1
-            else:
-                r2 = 0.0
-                for d in range(dim):
-                    t = x_all[i, d] - x_all[j, d]
-                    r2 += t * t
-            out[k] = w_of_q(kind, np.sqrt(r2) * inv_h, cw)
+            out[k] = w_of_q(kind, np.sqrt(pair_r2(x_all, i, col[k])) * inv_h, cw)
 
 
 @njit(cache=True)
@@ -255,90 +330,6 @@ def _gather_rows(x_all, order):
     return xs
 
 
-@njit(cache=True, inline="always")
-def _cell_window(coords, i, ncx, ncy):
-    """The 3 x 3 cells around point i's cell, clipped to the grid: (x0, x1, y0, y1)."""
-    cx = coords[i, 0]
-    cy = coords[i, 1]
-    return max(cx - 1, 0), min(cx + 1, ncx - 1), max(cy - 1, 0), min(cy + 1, ncy - 1)
-
-
-@njit(parallel=True, cache=True)
-def _count_2d(x_all, xs, n, coords, order, start, ncx, ncy, rc2):
-    """2D count pass. The three cells of a cell row are consecutive in the sorted
-    order, so each row scans three contiguous runs of the sorted copy ``xs``. The test
-    is added, not branched on: on disordered particles the branch was mispredicted so
-    often that the pass took 8.2 ms instead of 2.1 (40k, Taylor-Green after 300 steps).
-    The row's own point is always in range and is subtracted."""
-    counts = np.zeros(n, dtype=np.int64)
-    for i in prange(n):
-        c = 0
-        xi = x_all[i, 0]
-        yi = x_all[i, 1]
-        x0, x1, y0, y1 = _cell_window(coords, i, ncx, ncy)
-        for yy in range(y0, y1 + 1):
-            for k in range(start[yy * ncx + x0], start[yy * ncx + x1 + 1]):
-                ex = xi - xs[k, 0]
-                ey = yi - xs[k, 1]
-                c += ex * ex + ey * ey < rc2
-        counts[i] = c - 1
-    return counts
-
-
-@njit(parallel=True, cache=True)
-def _fill_2d(x_all, xs, n, coords, inv, start, order, ncx, ncy, rc2, ptr, h, kind, col, fo,
-             w0, sumw, want_xu, xu):
-    """2D fill pass: the candidates in range are first collected without branching
-    into a scratch list of the chunk, then written. While r_ij is at hand it also sums
-    ``sumw[i] = w0 + sum_j W_ij`` and, with ``want_xu``, ``xu[i] = sum_j x_ij / r_ij^3``
-    (the density and the shifting sums: separate passes cost 3 ms each at 58k)."""
-    maxocc = 0
-    for c in range(start.shape[0] - 1):
-        maxocc = max(maxocc, start[c + 1] - start[c])
-    nchunk = max(1, min(n, 512))
-    inv_h, cw, cf = kernel_consts(kind, h, 2)
-    for ch in prange(nchunk):
-        cand = np.empty(9 * maxocc + 1, dtype=np.int64)
-        for i in range(ch * n // nchunk, (ch + 1) * n // nchunk):
-            xi = x_all[i, 0]
-            yi = x_all[i, 1]
-            x0, x1, y0, y1 = _cell_window(coords, i, ncx, ncy)
-            m = 0
-            for yy in range(y0, y1 + 1):
-                for k in range(start[yy * ncx + x0], start[yy * ncx + x1 + 1]):
-                    ex = xi - xs[k, 0]
-                    ey = yi - xs[k, 1]
-                    cand[m] = k
-                    m += (ex * ex + ey * ey < rc2) & (k != inv[i])
-            c = ptr[i]
-            s = w0
-            s0 = 0.0
-            s1 = 0.0
-            for t in range(m):
-                k = cand[t]
-                ex = xi - xs[k, 0]
-                ey = yi - xs[k, 1]
-                r2 = ex * ex + ey * ey
-                r = np.sqrt(r2)
-                q = r * inv_h
-                col[c] = order[k]
-                fo[c] = F_of_q(kind, q, cf)
-                s += w_of_q(kind, q, cw)
-                if want_xu:
-                    ir3 = 1.0 / (r2 * r)
-                    s0 += ex * ir3
-                    s1 += ey * ir3
-                c += 1
-            sumw[i] = s
-            if want_xu:
-                xu[i, 0] = s0
-                xu[i, 1] = s1
-
-
-_OFFSETS = {dim: np.array(list(itertools.product((-1, 0, 1), repeat=dim)), dtype=np.int64)
-            for dim in (1, 2, 3)}
-
-
 def _buffers(workspace, nnz, dim):
     """Output arrays of length nnz, reused across steps from ``workspace`` (a dict) when
     it is given: fresh allocations of tens of MB cost more in page faults than the fill."""
@@ -354,7 +345,8 @@ def _buffers(workspace, nnz, dim):
 def build_neighbors(x_all: np.ndarray, n: int, h: float, kind: int, rc: float | None = None,
                     workspace: dict | None = None, w0: float = 0.0,
                     shift_sums: bool = False) -> NeighborList:
-    """Neighbours (r < rc, default 2h) of the first ``n`` points among all of ``x_all``.
+    """Neighbours (r < rc, default 2h) of the first ``n`` points among all of ``x_all``
+    (n_all, dim).
 
     With a ``workspace`` dict the output arrays are views of buffers kept there and are
     overwritten by the next call with the same workspace.
@@ -364,33 +356,59 @@ def build_neighbors(x_all: np.ndarray, n: int, h: float, kind: int, rc: float | 
     rc = 2.0 * h if rc is None else rc
     lo, hi = _bbox(x_all)
     lo -= 1e-12
-    span = hi - lo
-    ncell = np.maximum(np.floor(span / rc).astype(np.int64), 1)
-    cell = float(rc)
     # Cells of side >= rc: ncell = floor(span/rc) keeps every cell at least rc wide,
     # except that the last cell absorbs the remainder (clamped in _bin), which is wider.
+    ncell = np.maximum(np.floor((hi - lo) / rc).astype(np.int64), 1)
+    cell = float(rc)
     coords, order, start = _bin(x_all, lo, cell, ncell)
     if n_all >= 2**32:
         raise ValueError(f"{n_all} points: the neighbour list indexes with 32 bits")
-    offsets = _OFFSETS[dim]
+    xs = _gather_rows(x_all, order)
+    xq, cq = x_all[:n], coords[:n]
+    own = _inverse(order)[:n]
     rc2 = rc * rc
-    if dim == 2:
-        xs = _gather_rows(x_all, order)
-        counts = _count_2d(x_all, xs, n, coords, order, start, ncell[0], ncell[1], rc2)
-    else:
-        counts = _count(x_all, n, coords, order, start, ncell, offsets, rc2)
+    counts = _count(xq, cq, own, xs, start, ncell, rc2)
     ptr = np.zeros(n + 1, dtype=np.int64)
     np.cumsum(counts, out=ptr[1:])
     nnz = int(ptr[-1])
     col, fo = _buffers(workspace, nnz, dim)
     sumw = np.empty(n)
     xu = np.empty((n if shift_sums else 0, dim))
-    if dim == 2:
-        _fill_2d(x_all, xs, n, coords, _inverse(order), start, order, ncell[0], ncell[1], rc2,
-                 ptr, h, kind, col, fo, w0, sumw, shift_sums, xu)
-    else:
-        _fill(x_all, n, coords, order, start, ncell, offsets, rc2, ptr, h, kind, col, fo,
-              w0, sumw, shift_sums, xu)
+    _fill(xq, cq, own, xs, order, start, ncell, rc2, ptr, h, kind, col, fo, w0, sumw,
+          shift_sums, xu)
     return NeighborList(ptr=ptr, col=col, Fij=fo, x_all=x_all, sumw=sumw,
                         xu=xu if shift_sums else None, n=n, n_all=n_all, h=h,
                         kind=kind, _w_buffer=workspace)
+
+
+def neighbors_of_points(points: np.ndarray, x: np.ndarray, rc: float):
+    """The points of ``x`` (n, dim) closer than ``rc`` to each of ``points`` (m, dim), as
+    CSR arrays ``(ptr, col)``: the neighbours of point q are ``x[col[ptr[q]:ptr[q + 1]]]``
+    (int64 indices; a point of ``points`` that is also in ``x`` finds itself). The same
+    search as :func:`build_neighbors` on cells of side rc from the minimum of ``x``; a
+    row lists its neighbours by cell row (the last coordinate slowest), then cell along
+    x, then index.
+
+    Example: ``ptr, col = neighbors_of_points(grid, x, 2 * h)``, then
+    ``np.repeat(np.arange(len(grid)), np.diff(ptr))`` gives the row of each entry.
+    """
+    x = np.ascontiguousarray(x, dtype=np.float64)
+    points = np.ascontiguousarray(points, dtype=np.float64)
+    m = points.shape[0]
+    if x.shape[0] == 0 or m == 0:
+        return np.zeros(m + 1, dtype=np.int64), np.empty(0, dtype=np.int64)
+    if x.shape[0] >= 2**32:
+        raise ValueError(f"{x.shape[0]} points: the search indexes with 32 bits")
+    rc = float(rc)
+    lo, hi = _bbox(x)
+    ncell = ((hi - lo) / rc).astype(np.int64) + 1
+    _, order, start = _bin(x, lo, rc, ncell)
+    xs = _gather_rows(x, order)
+    cq = _cells_of(points, lo, rc, ncell)
+    own = np.full(m, -1, dtype=np.int64)
+    counts = _count(points, cq, own, xs, start, ncell, rc * rc)
+    ptr = np.zeros(m + 1, dtype=np.int64)
+    np.cumsum(counts, out=ptr[1:])
+    col = np.empty(int(ptr[-1]), dtype=np.int64)
+    _fill_columns(points, cq, own, xs, order, start, ncell, rc * rc, ptr, col)
+    return ptr, col

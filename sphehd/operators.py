@@ -1,7 +1,9 @@
 """SPH differential operators on a CSR neighbour list (arrays in, arrays out).
 
 All loops are ``prange`` over rows writing only row ``i`` (gather). Columns index the
-extended set (fluid + ghosts); field arrays passed here are extended arrays.
+extended set (fluid + ghosts); field arrays passed here are extended arrays. Positions
+are ``(n_all, dim)`` with dim = 2 or 3; vector fields ``(n_all, dim)``, matrices
+``(n, dim, dim)``.
 
 * Difference gradient (SPEC 2): grad f_i = sum_j V_j (f_j - f_i) grad_i W_ij with
   grad_i W_ij = dW/dr (x_i - x_j)/r_ij; optionally multiplied by the Bonet & Lok (1999)
@@ -18,13 +20,107 @@ extended set (fluid + ghosts); field arrays passed here are extended arrays.
   difference form (the term p_i sum_j (V_i^2 + V_j^2) grad W_ij, zero on a regular lattice,
   is dropped) so that adding a constant to p changes nothing. It uses the same harmonic
   coefficient as the PPE, so the projection is consistent across density jumps.
+
+One code path for every dimension: an operator's row is an ``inline="always"`` function
+of ``dim`` whose per-particle vectors and matrices are stack arrays of 3, 3 x 3 or
+3 x 3 x 3 entries (:func:`stack_vector`, :func:`stack_matrix`, :func:`stack_tensor`) of
+which the first ``dim`` per axis are used; the kernel calls it with ``dim`` a literal 2
+or 3, so the loops over components unroll and the accumulators live in registers (a 2D
+gradient at 40k particles on one thread: 2.5 ms so, 5.0 ms with a run-time ``dim`` and a
+per-row ``np.zeros(dim)``).
 """
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
+from numba import njit, prange, types
+from numba.core import cgutils
+from numba.extending import intrinsic
 
 from .kernels import kernel_consts, w_of_q
+
+
+def _stack_codegen(dtype, shape):
+    """Lowering of a C-contiguous array of ``shape`` on the stack of the calling
+    function (no allocation, no reference count)."""
+    arrty = types.Array(dtype, len(shape), "C")
+
+    def codegen(context, builder, sig, args):
+        lty = context.get_data_type(dtype)
+        itemsize = context.get_abi_sizeof(lty)
+        size = int(np.prod(shape))
+        data = cgutils.alloca_once(builder, lty, size=size)
+        strides = [itemsize * int(np.prod(shape[a + 1:])) for a in range(len(shape))]
+        intp = lambda v: context.get_constant(types.intp, v)   # noqa: E731
+        ary = context.make_array(arrty)(context, builder)
+        context.populate_array(ary, data=data, shape=[intp(v) for v in shape],
+                               strides=[intp(v) for v in strides], itemsize=intp(itemsize),
+                               meminfo=None)
+        return ary._getvalue()
+    return arrty, codegen
+
+
+@intrinsic(prefer_literal=True)
+def stack_vector(typingctx, size, dtype):
+    """``np.empty(size, dtype)`` on the stack, ``size`` an integer literal (jitted code
+    only). Valid until the calling function returns: never return or store it."""
+    if not isinstance(size, types.IntegerLiteral):
+        return None
+    arrty, codegen = _stack_codegen(dtype.dtype, (size.literal_value,))
+    return arrty(size, dtype), codegen
+
+
+@intrinsic(prefer_literal=True)
+def stack_matrix(typingctx, size, dtype):
+    """``np.empty((size, size), dtype)`` on the stack (:func:`stack_vector`)."""
+    if not isinstance(size, types.IntegerLiteral):
+        return None
+    arrty, codegen = _stack_codegen(dtype.dtype, (size.literal_value, size.literal_value))
+    return arrty(size, dtype), codegen
+
+
+@intrinsic(prefer_literal=True)
+def stack_tensor(typingctx, size, dtype):
+    """``np.empty((size, size, size), dtype)`` on the stack (:func:`stack_vector`)."""
+    if not isinstance(size, types.IntegerLiteral):
+        return None
+    n = size.literal_value
+    arrty, codegen = _stack_codegen(dtype.dtype, (n, n, n))
+    return arrty(size, dtype), codegen
+
+
+@njit(cache=True, inline="always")
+def check_dim(dim):
+    if dim != 2 and dim != 3:
+        raise ValueError("2D or 3D positions only")
+
+
+@njit(cache=True, inline="always")
+def sq_dist(x_all, i, j, dim):
+    """|x_i - x_j|^2 over the first ``dim`` coordinates."""
+    s = 0.0
+    for a in range(dim):
+        t = x_all[i, a] - x_all[j, a]
+        s += t * t
+    return s
+
+
+@njit(cache=True, inline="always")
+def pair_r2(x_all, i, j):
+    """|x_i - x_j|^2. The neighbour list stores no pair vectors (16 + 8 bytes per pair
+    for x_ij and r_ij): the pair loops take them from the positions, which was also
+    faster (a 2D gradient at 58k: 1.80 ms with stored x_ij, r_ij; 1.18 ms without).
+    A literal ``dim`` where it is 2 or 3 unrolls the sum."""
+    dim = x_all.shape[1]
+    if dim == 2:
+        return sq_dist(x_all, i, j, 2)
+    if dim == 3:
+        return sq_dist(x_all, i, j, 3)
+    return sq_dist(x_all, i, j, dim)
+
+
+@njit(cache=True, inline="always")
+def pair_r(x_all, i, j):
+    return np.sqrt(pair_r2(x_all, i, j))
 
 
 @njit(parallel=True, cache=True)
@@ -41,72 +137,66 @@ def sum_kernel_r(ptr, col, x_all, n, w0, h, kind, dim):
 
 
 @njit(cache=True, inline="always")
-def pair_r2(x_all, i, j):
-    """|x_i - x_j|^2. The neighbour list stores no pair vectors (16 + 8 bytes per pair
-    for x_ij and r_ij): the pair loops take them from the positions, which was also
-    faster (a 2D gradient at 58k: 1.80 ms with stored x_ij, r_ij; 1.18 ms without)."""
-    if x_all.shape[1] == 2:
-        t0 = x_all[i, 0] - x_all[j, 0]
-        t1 = x_all[i, 1] - x_all[j, 1]
-        return t0 * t0 + t1 * t1
-    s = 0.0
-    for a in range(x_all.shape[1]):
-        t = x_all[i, a] - x_all[j, a]
-        s += t * t
-    return s
+def adjugate(B, adj, dim):
+    """The adjugate of the leading ``dim`` x ``dim`` block of ``B`` into ``adj``; returns
+    det B (B^-1 = adj / det)."""
+    if dim == 1:
+        adj[0, 0] = 1.0
+        return B[0, 0]
+    if dim == 2:
+        adj[0, 0] = B[1, 1]
+        adj[1, 1] = B[0, 0]
+        adj[0, 1] = -B[0, 1]
+        adj[1, 0] = -B[1, 0]
+        return B[0, 0] * B[1, 1] - B[0, 1] * B[1, 0]
+    adj[0, 0] = B[1, 1] * B[2, 2] - B[1, 2] * B[2, 1]
+    adj[1, 0] = B[1, 2] * B[2, 0] - B[1, 0] * B[2, 2]
+    adj[2, 0] = B[1, 0] * B[2, 1] - B[1, 1] * B[2, 0]
+    adj[0, 1] = B[0, 2] * B[2, 1] - B[0, 1] * B[2, 2]
+    adj[1, 1] = B[0, 0] * B[2, 2] - B[0, 2] * B[2, 0]
+    adj[2, 1] = B[0, 1] * B[2, 0] - B[0, 0] * B[2, 1]
+    adj[0, 2] = B[0, 1] * B[1, 2] - B[0, 2] * B[1, 1]
+    adj[1, 2] = B[0, 2] * B[1, 0] - B[0, 0] * B[1, 2]
+    adj[2, 2] = B[0, 0] * B[1, 1] - B[0, 1] * B[1, 0]
+    return B[0, 0] * adj[0, 0] + B[0, 1] * adj[1, 0] + B[0, 2] * adj[2, 0]
 
 
 @njit(cache=True, inline="always")
-def pair_r(x_all, i, j):
-    return np.sqrt(pair_r2(x_all, i, j))
+def near_singular(B, det, dim):
+    """True where |det B| <= 1e-6 tr(|B|)^dim (or the trace is 0): B^-1 is not used."""
+    tr = 0.0
+    for a in range(dim):
+        tr += abs(B[a, a])
+    t = 1e-6
+    for a in range(dim):
+        t *= tr
+    return abs(det) <= t or tr == 0.0
+
+
+@njit(cache=True, inline="always")
+def invert_small(B, out, dim):
+    """Inverse of the leading ``dim`` x ``dim`` block of ``B`` into ``out``; the
+    identity where B is (near) singular (:func:`near_singular`)."""
+    adj = stack_matrix(3, np.float64)
+    det = adjugate(B, adj, dim)
+    singular = near_singular(B, det, dim)
+    for a in range(dim):
+        for b in range(dim):
+            if singular:
+                out[a, b] = 1.0 if a == b else 0.0
+            else:
+                out[a, b] = adj[a, b] / det
 
 
 @njit(cache=True, inline="always")
 def _inv_small(B, out):
-    """Invert a 1x1, 2x2 or 3x3 matrix into ``out``; identity if (near) singular."""
-    dim = B.shape[0]
-    if dim == 1:
-        if abs(B[0, 0]) > 1e-12:
-            out[0, 0] = 1.0 / B[0, 0]
-        else:
-            out[0, 0] = 1.0
-        return
-    if dim == 2:
-        det = B[0, 0] * B[1, 1] - B[0, 1] * B[1, 0]
-        tr = abs(B[0, 0]) + abs(B[1, 1])
-        if abs(det) <= 1e-6 * tr * tr or tr == 0.0:
-            out[0, 0] = 1.0; out[1, 1] = 1.0; out[0, 1] = 0.0; out[1, 0] = 0.0
-            return
-        out[0, 0] = B[1, 1] / det
-        out[1, 1] = B[0, 0] / det
-        out[0, 1] = -B[0, 1] / det
-        out[1, 0] = -B[1, 0] / det
-        return
-    c00 = B[1, 1] * B[2, 2] - B[1, 2] * B[2, 1]
-    c01 = B[1, 2] * B[2, 0] - B[1, 0] * B[2, 2]
-    c02 = B[1, 0] * B[2, 1] - B[1, 1] * B[2, 0]
-    det = B[0, 0] * c00 + B[0, 1] * c01 + B[0, 2] * c02
-    tr = abs(B[0, 0]) + abs(B[1, 1]) + abs(B[2, 2])
-    if abs(det) <= 1e-6 * tr * tr * tr or tr == 0.0:
-        for a in range(3):
-            for b in range(3):
-                out[a, b] = 1.0 if a == b else 0.0
-        return
-    out[0, 0] = c00 / det
-    out[1, 0] = c01 / det
-    out[2, 0] = c02 / det
-    out[0, 1] = (B[0, 2] * B[2, 1] - B[0, 1] * B[2, 2]) / det
-    out[1, 1] = (B[0, 0] * B[2, 2] - B[0, 2] * B[2, 0]) / det
-    out[2, 1] = (B[0, 1] * B[2, 0] - B[0, 0] * B[2, 1]) / det
-    out[0, 2] = (B[0, 1] * B[1, 2] - B[0, 2] * B[1, 1]) / det
-    out[1, 2] = (B[0, 2] * B[1, 0] - B[0, 0] * B[1, 2]) / det
-    out[2, 2] = (B[0, 0] * B[1, 1] - B[0, 1] * B[1, 0]) / det
+    """:func:`invert_small` of a (dim, dim) array."""
+    invert_small(B, out, B.shape[0])
 
 
 @njit(cache=True, inline="always")
-def store_corrected(Linv, i, g, use_corr, out):
-    """out[i] = Linv[i] @ g (Bonet-Lok corrected) or g."""
-    dim = g.shape[0]
+def apply_correction(Linv, i, g, use_corr, out, dim):
+    """out[i] = Linv[i] @ g[:dim] (Bonet-Lok corrected) or g[:dim]."""
     for a in range(dim):
         if use_corr:
             s = 0.0
@@ -118,217 +208,170 @@ def store_corrected(Linv, i, g, use_corr, out):
 
 
 @njit(cache=True, inline="always")
-def store_corrected_2d(Linv, i, g0, g1, use_corr, out):
-    """out[i] = Linv[i] @ (g0, g1) (Bonet-Lok corrected) or (g0, g1): the 2D paths."""
-    if use_corr:
-        out[i, 0] = Linv[i, 0, 0] * g0 + Linv[i, 0, 1] * g1
-        out[i, 1] = Linv[i, 1, 0] * g0 + Linv[i, 1, 1] * g1
-    else:
-        out[i, 0] = g0
-        out[i, 1] = g1
+def store_corrected(Linv, i, g, use_corr, out):
+    """:func:`apply_correction` with dim = out.shape[1]."""
+    apply_correction(Linv, i, g, use_corr, out, out.shape[1])
 
 
+@njit(cache=True, inline="always")
+def _correction_row(ptr, col, x_all, Fij, vol_all, i, out, dim):
+    B = stack_matrix(3, np.float64)
+    for a in range(dim):
+        for b in range(dim):
+            B[a, b] = 0.0
+    for k in range(ptr[i], ptr[i + 1]):
+        j = col[k]
+        f = vol_all[j] * Fij[k]
+        for a in range(dim):
+            fa = f * (x_all[i, a] - x_all[j, a])
+            for b in range(dim):
+                # grad_i W_ij (a) times (x_j - x_i)(b) = f dx_a * (-dx_b)
+                B[a, b] -= fa * (x_all[i, b] - x_all[j, b])
+    invert_small(B, out[i], dim)
+
+
+@njit(parallel=True, cache=True)
 def correction_matrices(ptr, col, x_all, Fij, vol_all, n):
     """Bonet-Lok matrices B_i^-1, shape (n, dim, dim)."""
-    if x_all.shape[1] == 2:
-        return _correction_matrices_2d(ptr, col, x_all, Fij, vol_all, n)
-    return _correction_matrices_nd(ptr, col, x_all, Fij, vol_all, n)
-
-
-@njit(parallel=True, cache=True)
-def _correction_matrices_2d(ptr, col, x_all, Fij, vol_all, n):
-    """2D path of :func:`correction_matrices`: scalar accumulators, same sums and order."""
-    out = np.empty((n, 2, 2))
-    for i in prange(n):
-        b00 = 0.0
-        b01 = 0.0
-        b10 = 0.0
-        b11 = 0.0
-        for k in range(ptr[i], ptr[i + 1]):
-            j = col[k]
-            f = vol_all[j] * Fij[k]
-            d0 = (x_all[i, 0] - x_all[col[k], 0])
-            d1 = (x_all[i, 1] - x_all[col[k], 1])
-            b00 -= f * d0 * d0
-            b01 -= f * d0 * d1
-            b10 -= f * d1 * d0
-            b11 -= f * d1 * d1
-        det = b00 * b11 - b01 * b10
-        tr = abs(b00) + abs(b11)
-        if abs(det) <= 1e-6 * tr * tr or tr == 0.0:
-            out[i, 0, 0] = 1.0
-            out[i, 1, 1] = 1.0
-            out[i, 0, 1] = 0.0
-            out[i, 1, 0] = 0.0
-        else:
-            out[i, 0, 0] = b11 / det
-            out[i, 1, 1] = b00 / det
-            out[i, 0, 1] = -b01 / det
-            out[i, 1, 0] = -b10 / det
-    return out
-
-
-@njit(parallel=True, cache=True)
-def _correction_matrices_nd(ptr, col, x_all, Fij, vol_all, n):
     dim = x_all.shape[1]
+    check_dim(dim)
     out = np.empty((n, dim, dim))
     for i in prange(n):
-        B = np.zeros((dim, dim))
-        for k in range(ptr[i], ptr[i + 1]):
-            j = col[k]
-            f = vol_all[j] * Fij[k]
-            for a in range(dim):
-                for b in range(dim):
-                    # grad_i W_ij (a) times (x_j - x_i)(b) = f dx_a * (-dx_b)
-                    B[a, b] -= f * (x_all[i, a] - x_all[col[k], a]) * (x_all[i, b] - x_all[col[k], b])
-        _inv_small(B, out[i])
+        if dim == 2:
+            _correction_row(ptr, col, x_all, Fij, vol_all, i, out, 2)
+        else:
+            _correction_row(ptr, col, x_all, Fij, vol_all, i, out, 3)
     return out
 
 
+@njit(cache=True, inline="always")
+def _gradient_row(ptr, col, x_all, Fij, f_all, vol_all, Linv, use_corr, i, out, dim):
+    g = stack_vector(3, np.float64)
+    for a in range(dim):
+        g[a] = 0.0
+    fi = f_all[i]
+    for k in range(ptr[i], ptr[i + 1]):
+        j = col[k]
+        f = vol_all[j] * (f_all[j] - fi) * Fij[k]
+        for a in range(dim):
+            g[a] += f * (x_all[i, a] - x_all[j, a])
+    apply_correction(Linv, i, g, use_corr, out, dim)
+
+
+@njit(parallel=True, cache=True)
 def gradient(ptr, col, x_all, Fij, f_all, vol_all, n, Linv, use_corr):
     """Difference gradient of the scalar ``f_all``; shape (n, dim)."""
-    if x_all.shape[1] == 2:
-        return _gradient_2d(ptr, col, x_all, Fij, f_all, vol_all, n, Linv, use_corr)
-    return _gradient_nd(ptr, col, x_all, Fij, f_all, vol_all, n, Linv, use_corr)
-
-
-@njit(parallel=True, cache=True)
-def _gradient_2d(ptr, col, x_all, Fij, f_all, vol_all, n, Linv, use_corr):
-    """2D path of :func:`gradient`: scalar accumulators, the same sums in the same order."""
-    out = np.zeros((n, 2))
-    for i in prange(n):
-        g0 = 0.0
-        g1 = 0.0
-        fi = f_all[i]
-        for k in range(ptr[i], ptr[i + 1]):
-            j = col[k]
-            f = vol_all[j] * (f_all[j] - fi) * Fij[k]
-            g0 += f * (x_all[i, 0] - x_all[col[k], 0])
-            g1 += f * (x_all[i, 1] - x_all[col[k], 1])
-        store_corrected_2d(Linv, i, g0, g1, use_corr, out)
-    return out
-
-
-@njit(parallel=True, cache=True)
-def _gradient_nd(ptr, col, x_all, Fij, f_all, vol_all, n, Linv, use_corr):
     dim = x_all.shape[1]
-    out = np.zeros((n, dim))
+    check_dim(dim)
+    out = np.empty((n, dim))
     for i in prange(n):
-        g = np.zeros(dim)
-        for k in range(ptr[i], ptr[i + 1]):
-            j = col[k]
-            f = vol_all[j] * (f_all[j] - f_all[i]) * Fij[k]
-            for a in range(dim):
-                g[a] += f * (x_all[i, a] - x_all[col[k], a])
-        store_corrected(Linv, i, g, use_corr, out)
+        if dim == 2:
+            _gradient_row(ptr, col, x_all, Fij, f_all, vol_all, Linv, use_corr, i, out, 2)
+        else:
+            _gradient_row(ptr, col, x_all, Fij, f_all, vol_all, Linv, use_corr, i, out, 3)
     return out
 
 
+@njit(cache=True, inline="always")
+def _same_phase_row(ptr, col, x_all, Fij, f_all, vol_all, phase_all, i, out, dim):
+    B = stack_matrix(3, np.float64)
+    g = stack_vector(3, np.float64)
+    d = stack_vector(3, np.float64)
+    for a in range(dim):
+        g[a] = 0.0
+        for b in range(dim):
+            B[a, b] = 0.0
+    fi = f_all[i]
+    pi = phase_all[i]
+    for k in range(ptr[i], ptr[i + 1]):
+        j = col[k]
+        if phase_all[j] != pi:
+            continue
+        w = vol_all[j] * Fij[k]
+        for a in range(dim):
+            d[a] = x_all[i, a] - x_all[j, a]
+        for a in range(dim):
+            for b in range(dim):
+                B[a, b] -= w * d[a] * d[b]
+        f = w * (f_all[j] - fi)
+        for a in range(dim):
+            g[a] += f * d[a]
+    adj = stack_matrix(3, np.float64)
+    det = adjugate(B, adj, dim)
+    if near_singular(B, det, dim):
+        return
+    for a in range(dim):
+        s = 0.0
+        for b in range(dim):
+            s += adj[a, b] * g[b]
+        out[i, a] = s / det
+
+
 @njit(parallel=True, cache=True)
-def gradient_same_phase_2d(ptr, col, x_all, Fij, f_all, vol_all, phase_all, rows, base):
+def gradient_same_phase(ptr, col, x_all, Fij, f_all, vol_all, phase_all, rows, base):
     """One-sided corrected gradient: on the ``rows`` (e.g. the band where a material
     property jumps) the Bonet-Lok corrected difference gradient of ``f_all`` over the
     neighbours of the row's own phase only, with its own correction matrix, so a field
     whose gradient jumps at the interface (the potential: E_n jumps by the ratio of the
     conductivities) keeps each phase's value up to the interface instead of being
     averaged across it over the kernel support. A row with a degenerate one-sided
-    support (det B below 1e-6 tr(B)^2) keeps ``base`` (the full gradient); so do rows
-    outside ``rows``. 2D; shape (n, 2)."""
-    n = base.shape[0]
-    out = np.empty((n, 2))
+    support (:func:`near_singular`) keeps ``base`` (the full gradient); so do rows
+    outside ``rows``. Shape (n, dim)."""
+    n, dim = base.shape
+    check_dim(dim)
+    out = np.empty((n, dim))
     for i in prange(n):
-        out[i, 0] = base[i, 0]
-        out[i, 1] = base[i, 1]
+        for a in range(dim):
+            out[i, a] = base[i, a]
         if not rows[i]:
             continue
-        b00 = 0.0
-        b01 = 0.0
-        b10 = 0.0
-        b11 = 0.0
-        g0 = 0.0
-        g1 = 0.0
-        fi = f_all[i]
-        pi = phase_all[i]
-        for k in range(ptr[i], ptr[i + 1]):
-            j = col[k]
-            if phase_all[j] != pi:
-                continue
-            w = vol_all[j] * Fij[k]
-            d0 = x_all[i, 0] - x_all[j, 0]
-            d1 = x_all[i, 1] - x_all[j, 1]
-            b00 -= w * d0 * d0
-            b01 -= w * d0 * d1
-            b10 -= w * d1 * d0
-            b11 -= w * d1 * d1
-            f = w * (f_all[j] - fi)
-            g0 += f * d0
-            g1 += f * d1
-        det = b00 * b11 - b01 * b10
-        tr = abs(b00) + abs(b11)
-        if tr == 0.0 or abs(det) <= 1e-6 * tr * tr:
-            continue
-        out[i, 0] = (b11 * g0 - b01 * g1) / det
-        out[i, 1] = (-b10 * g0 + b00 * g1) / det
+        if dim == 2:
+            _same_phase_row(ptr, col, x_all, Fij, f_all, vol_all, phase_all, i, out, 2)
+        else:
+            _same_phase_row(ptr, col, x_all, Fij, f_all, vol_all, phase_all, i, out, 3)
     return out
 
 
+gradient_same_phase_2d = gradient_same_phase     # the name physics/electric.py calls
+
+
+@njit(cache=True, inline="always")
+def _divergence_row(ptr, col, x_all, Fij, v_all, vol_all, Linv, use_corr, i, out, dim):
+    G = stack_matrix(3, np.float64)     # G[a, b] = sum_j V_j (v_j,b - v_i,b) dW_a
+    vi = stack_vector(3, np.float64)
+    for a in range(dim):
+        vi[a] = v_all[i, a]
+        for b in range(dim):
+            G[a, b] = 0.0
+    for k in range(ptr[i], ptr[i + 1]):
+        j = col[k]
+        f = vol_all[j] * Fij[k]
+        for a in range(dim):
+            fa = f * (x_all[i, a] - x_all[j, a])
+            for b in range(dim):
+                G[a, b] += fa * (v_all[j, b] - vi[b])
+    s = 0.0
+    if use_corr:
+        for a in range(dim):
+            for b in range(dim):
+                s += Linv[i, a, b] * G[b, a]
+    else:
+        for a in range(dim):
+            s += G[a, a]
+    out[i] = s
+
+
+@njit(parallel=True, cache=True)
 def divergence(ptr, col, x_all, Fij, v_all, vol_all, n, Linv, use_corr):
     """Difference divergence of the vector field ``v_all`` (n_all, dim); shape (n,)."""
-    if x_all.shape[1] == 2:
-        return _divergence_2d(ptr, col, x_all, Fij, v_all, vol_all, n, Linv, use_corr)
-    return _divergence_nd(ptr, col, x_all, Fij, v_all, vol_all, n, Linv, use_corr)
-
-
-@njit(parallel=True, cache=True)
-def _divergence_2d(ptr, col, x_all, Fij, v_all, vol_all, n, Linv, use_corr):
-    """2D path of :func:`divergence`: scalar accumulators, the same sums in the same order."""
-    out = np.zeros(n)
-    for i in prange(n):
-        g00 = 0.0
-        g01 = 0.0
-        g10 = 0.0
-        g11 = 0.0
-        vi0 = v_all[i, 0]
-        vi1 = v_all[i, 1]
-        for k in range(ptr[i], ptr[i + 1]):
-            j = col[k]
-            f = vol_all[j] * Fij[k]
-            d0 = v_all[j, 0] - vi0
-            d1 = v_all[j, 1] - vi1
-            g00 += f * (x_all[i, 0] - x_all[col[k], 0]) * d0
-            g01 += f * (x_all[i, 0] - x_all[col[k], 0]) * d1
-            g10 += f * (x_all[i, 1] - x_all[col[k], 1]) * d0
-            g11 += f * (x_all[i, 1] - x_all[col[k], 1]) * d1
-        if use_corr:
-            # sum_a sum_b Linv[a, b] G[b, a], a then b
-            out[i] = Linv[i, 0, 0] * g00 + Linv[i, 0, 1] * g10 + Linv[i, 1, 0] * g01 \
-                + Linv[i, 1, 1] * g11
-        else:
-            out[i] = g00 + g11
-    return out
-
-
-@njit(parallel=True, cache=True)
-def _divergence_nd(ptr, col, x_all, Fij, v_all, vol_all, n, Linv, use_corr):
     dim = x_all.shape[1]
-    out = np.zeros(n)
+    check_dim(dim)
+    out = np.empty(n)
     for i in prange(n):
-        G = np.zeros((dim, dim))  # G[a, b] = sum V_j (v_j,b - v_i,b) dW_a
-        for k in range(ptr[i], ptr[i + 1]):
-            j = col[k]
-            f = vol_all[j] * Fij[k]
-            for a in range(dim):
-                for b in range(dim):
-                    G[a, b] += f * (x_all[i, a] - x_all[col[k], a]) * (v_all[j, b] - v_all[i, b])
-        s = 0.0
-        if use_corr:
-            for a in range(dim):
-                for b in range(dim):
-                    s += Linv[i, a, b] * G[b, a]
+        if dim == 2:
+            _divergence_row(ptr, col, x_all, Fij, v_all, vol_all, Linv, use_corr, i, out, 2)
         else:
-            for a in range(dim):
-                s += G[a, a]
-        out[i] = s
+            _divergence_row(ptr, col, x_all, Fij, v_all, vol_all, Linv, use_corr, i, out, 3)
     return out
 
 
@@ -380,52 +423,39 @@ def moment_ratio(ptr, col, x_all, Fij, vol_all, n, dim):
     return out
 
 
+@njit(cache=True, inline="always")
+def _weighted_gradient_row(ptr, col, x_all, Fij, f_all, vol_all, a_all, Linv, use_corr, i,
+                           out, dim):
+    g = stack_vector(3, np.float64)
+    for a in range(dim):
+        g[a] = 0.0
+    vi2 = vol_all[i] * vol_all[i]
+    ai = a_all[i]
+    fi = f_all[i]
+    for k in range(ptr[i], ptr[i + 1]):
+        j = col[k]
+        aij = ai * a_all[j] / (ai + a_all[j])  # half the harmonic mean
+        f = (vi2 + vol_all[j] * vol_all[j]) * aij * (f_all[j] - fi) * Fij[k]
+        for a in range(dim):
+            g[a] += f * (x_all[i, a] - x_all[j, a])
+    for a in range(dim):
+        g[a] /= vol_all[i]
+    apply_correction(Linv, i, g, use_corr, out, dim)
+
+
+@njit(parallel=True, cache=True)
 def weighted_gradient(ptr, col, x_all, Fij, f_all, vol_all, a_all, n, Linv, use_corr):
     """G_i(f; a), the pressure-force gradient (module docstring); shape (n, dim)."""
-    if x_all.shape[1] == 2:
-        return _weighted_gradient_2d(ptr, col, x_all, Fij, f_all, vol_all, a_all, n, Linv,
-                                     use_corr)
-    return _weighted_gradient_nd(ptr, col, x_all, Fij, f_all, vol_all, a_all, n, Linv,
-                                 use_corr)
-
-
-@njit(parallel=True, cache=True)
-def _weighted_gradient_2d(ptr, col, x_all, Fij, f_all, vol_all, a_all, n, Linv, use_corr):
-    out = np.empty((n, 2))
-    for i in prange(n):
-        vi2 = vol_all[i] * vol_all[i]
-        ai = a_all[i]
-        fi = f_all[i]
-        g0 = 0.0
-        g1 = 0.0
-        for k in range(ptr[i], ptr[i + 1]):
-            j = col[k]
-            aij = ai * a_all[j] / (ai + a_all[j])  # half the harmonic mean
-            f = (vi2 + vol_all[j] * vol_all[j]) * aij * (f_all[j] - fi) * Fij[k]
-            g0 += f * (x_all[i, 0] - x_all[col[k], 0])
-            g1 += f * (x_all[i, 1] - x_all[col[k], 1])
-        g0 /= vol_all[i]
-        g1 /= vol_all[i]
-        store_corrected_2d(Linv, i, g0, g1, use_corr, out)
-    return out
-
-
-@njit(parallel=True, cache=True)
-def _weighted_gradient_nd(ptr, col, x_all, Fij, f_all, vol_all, a_all, n, Linv, use_corr):
     dim = x_all.shape[1]
-    out = np.zeros((n, dim))
+    check_dim(dim)
+    out = np.empty((n, dim))
     for i in prange(n):
-        vi2 = vol_all[i] * vol_all[i]
-        g = np.zeros(dim)
-        for k in range(ptr[i], ptr[i + 1]):
-            j = col[k]
-            aij = a_all[i] * a_all[j] / (a_all[i] + a_all[j])  # half the harmonic mean
-            f = (vi2 + vol_all[j] * vol_all[j]) * aij * (f_all[j] - f_all[i]) * Fij[k]
-            for a in range(dim):
-                g[a] += f * (x_all[i, a] - x_all[col[k], a])
-        for a in range(dim):
-            g[a] /= vol_all[i]
-        store_corrected(Linv, i, g, use_corr, out)
+        if dim == 2:
+            _weighted_gradient_row(ptr, col, x_all, Fij, f_all, vol_all, a_all, Linv,
+                                   use_corr, i, out, 2)
+        else:
+            _weighted_gradient_row(ptr, col, x_all, Fij, f_all, vol_all, a_all, Linv,
+                                   use_corr, i, out, 3)
     return out
 
 
@@ -593,28 +623,60 @@ def backward_euler_system(nl, vol_all, a_all, src_all, ghost_sign, ghost_offset,
     return A, extra, d
 
 
+@njit(cache=True, inline="always")
+def _xu_row(ptr, col, x_all, i, out, dim):
+    s = stack_vector(3, np.float64)
+    for a in range(dim):
+        s[a] = 0.0
+    for k in range(ptr[i], ptr[i + 1]):
+        j = col[k]
+        r2 = sq_dist(x_all, i, j, dim)
+        ir3 = 1.0 / (r2 * np.sqrt(r2))
+        for a in range(dim):
+            s[a] += (x_all[i, a] - x_all[j, a]) * ir3
+    for a in range(dim):
+        out[i, a] = s[a]
+
+
 @njit(parallel=True, cache=True)
 def xu_shift_sum(ptr, col, x_all, n):
     """sum_j (x_i - x_j) / r_ij^3 over neighbours (Xu, Stansby & Laurence 2009)."""
     dim = x_all.shape[1]
+    check_dim(dim)
     out = np.empty((n, dim))
     for i in prange(n):
-        s0 = 0.0
-        s1 = 0.0
-        s2 = 0.0
-        for k in range(ptr[i], ptr[i + 1]):
-            r2 = pair_r2(x_all, i, col[k])
-            ir3 = 1.0 / (r2 * np.sqrt(r2))
-            s0 += (x_all[i, 0] - x_all[col[k], 0]) * ir3
-            if dim > 1:
-                s1 += (x_all[i, 1] - x_all[col[k], 1]) * ir3
-            if dim > 2:
-                s2 += (x_all[i, 2] - x_all[col[k], 2]) * ir3
-        out[i, 0] = s0
-        if dim > 1:
-            out[i, 1] = s1
-        if dim > 2:
-            out[i, 2] = s2
+        if dim == 2:
+            _xu_row(ptr, col, x_all, i, out, 2)
+        else:
+            _xu_row(ptr, col, x_all, i, out, 3)
+    return out
+
+
+@njit(cache=True, inline="always")
+def _kernel_sum_gradient_row(ptr, col, x_all, Fij, i, out, dim):
+    s = stack_vector(3, np.float64)
+    for a in range(dim):
+        s[a] = 0.0
+    for k in range(ptr[i], ptr[i + 1]):
+        j = col[k]
+        for a in range(dim):
+            s[a] += Fij[k] * (x_all[i, a] - x_all[j, a])
+    for a in range(dim):
+        out[i, a] = s[a]
+
+
+@njit(parallel=True, cache=True)
+def kernel_sum_gradient(ptr, col, x_all, Fij, n):
+    """grad_i sum_j W_ij = sum_j F_ij x_ij, shape (n, dim): the gradient of the number
+    density that Fickian shifting moves particles down."""
+    dim = x_all.shape[1]
+    check_dim(dim)
+    out = np.empty((n, dim))
+    for i in prange(n):
+        if dim == 2:
+            _kernel_sum_gradient_row(ptr, col, x_all, Fij, i, out, 2)
+        else:
+            _kernel_sum_gradient_row(ptr, col, x_all, Fij, i, out, 3)
     return out
 
 

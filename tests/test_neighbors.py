@@ -120,22 +120,26 @@ def test_fill_pair_factor_density_and_shift_sums(dim):
     np.testing.assert_allclose(nl.xu, xu, rtol=1e-9, atol=1e-9 * np.abs(xu).max())
 
 
-def test_corrected_gradient_and_divergence_exact_for_linear_fields_in_3d():
-    """The n-dimensional operator paths (no 3D case uses them yet): the corrected
-    gradient and divergence of a linear field are exact away from the cloud's edge."""
-    from sphehd import operators as ops
-    from sphehd.kernels import w
-    x = lattice([0] * 3, [1] * 3, 1 / 12)
-    x = x + np.random.default_rng(12).uniform(-0.1, 0.1, x.shape) / 12
-    h = 1.5 / 12
-    nl = build_neighbors(x, x.shape[0], h, WENDLAND_C2, w0=float(w(0.0, h, 3)))
-    vol = 1.0 / nl.sumw
-    Linv = ops.correction_matrices(nl.ptr, nl.col, nl.x_all, nl.Fij, vol, nl.n)
-    g = np.array([0.3, -1.2, 2.0])
-    f = x @ g
-    inner = np.all((x > 3 * h) & (x < 1 - 3 * h), axis=1)
-    gr = ops.gradient(nl.ptr, nl.col, nl.x_all, nl.Fij, f, vol, nl.n, Linv, True)
-    np.testing.assert_allclose(gr[inner], np.broadcast_to(g, gr[inner].shape), atol=1e-10)
-    v = np.stack([f, 2 * f, -f], axis=1)
-    div = ops.divergence(nl.ptr, nl.col, nl.x_all, nl.Fij, v, vol, nl.n, Linv, True)
-    np.testing.assert_allclose(div[inner], g[0] + 2 * g[1] - g[2], atol=1e-9)
+@pytest.mark.parametrize("dim", [2, 3])
+def test_neighbors_of_points_match_ckdtree(dim):
+    """The search for points that are not among the binned ones, some of them outside the
+    cloud: every point of x closer than rc, and nothing else."""
+    from sphehd.neighbors import neighbors_of_points
+    rng = np.random.default_rng(4)
+    x = rng.random((2000, dim))
+    pts = np.concatenate([rng.uniform(-0.2, 1.2, (400, dim)), x[:100]])
+    rc = 0.08 if dim == 2 else 0.15
+    ptr, col = neighbors_of_points(pts, x, rc)
+    assert ptr.shape == (len(pts) + 1,) and col.shape == (ptr[-1],)
+    tree = cKDTree(x)
+    for q in range(len(pts)):
+        want = sorted(j for j in tree.query_ball_point(pts[q], rc)
+                      if np.linalg.norm(pts[q] - x[j]) < rc)
+        assert sorted(col[ptr[q]:ptr[q + 1]].tolist()) == want, q
+    assert all(q - 400 in col[ptr[q]:ptr[q + 1]] for q in range(400, 500))   # finds itself
+
+
+def test_one_dimensional_positions_are_a_named_error():
+    x = np.linspace(0, 1, 50)[:, None]
+    with pytest.raises(ValueError, match="2D or 3D"):
+        build_neighbors(x, 50, 0.03, WENDLAND_C2)

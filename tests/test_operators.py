@@ -56,6 +56,99 @@ def test_corrected_divergence_of_linear_field():
     np.testing.assert_allclose(div[m], 1.5, atol=1e-11)
 
 
+def cloud(dim, jitter=0.15):
+    """Jittered lattice in the unit square or cube, its neighbour list and volumes, and the
+    mask of the particles with a full kernel support."""
+    from sphehd.kernels import w
+    dx = 1.0 / (20 if dim == 2 else 10)
+    x = lattice([0] * dim, [1] * dim, dx)
+    x = x + np.random.default_rng(dim).uniform(-jitter, jitter, x.shape) * dx
+    h = 1.5 * dx
+    nl = build_neighbors(x, x.shape[0], h, WENDLAND_C2, w0=float(w(0.0, h, dim)))
+    inner = np.all((x > 2 * h) & (x < 1 - 2 * h), axis=1)
+    assert inner.sum() > 20
+    return x, nl, 1.0 / nl.sumw, inner
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_the_same_kernels_are_exact_for_linear_fields_in_2d_and_3d(dim):
+    """One code path for both dimensions: with the Bonet-Lok correction the gradient, the
+    divergence, the weighted gradient (uniform volumes and coefficient a: a grad f) and the
+    one-sided gradient of each phase are exact for linear fields on jittered particles."""
+    x, nl, vol, inner = cloud(dim)
+    n = nl.n
+    args = (nl.ptr, nl.col, nl.x_all, nl.Fij)
+    Linv = ops.correction_matrices(*args, vol, n)
+    assert Linv.shape == (n, dim, dim)
+    g = np.array([0.3, -1.2, 2.0])[:dim]
+    f = x @ g + 0.7
+    gr = ops.gradient(*args, f, vol, n, Linv, True)
+    np.testing.assert_allclose(gr[inner], np.broadcast_to(g, gr[inner].shape), atol=1e-10)
+    raw = ops.gradient(*args, f, vol, n, Linv, False)
+    assert np.abs(raw[inner] - g).max() > 1e-3      # the correction does the work
+    A = np.random.default_rng(5).normal(size=(dim, dim))
+    div = ops.divergence(*args, x @ A.T, vol, n, Linv, True)
+    np.testing.assert_allclose(div[inner], np.trace(A), atol=1e-9)
+    V = np.full(n, 1.0 / n)
+    LV = ops.correction_matrices(*args, V, n)
+    wg = ops.weighted_gradient(*args, f, V, np.full(n, 2.0), n, LV, True)
+    np.testing.assert_allclose(wg[inner], np.broadcast_to(2.0 * g, wg[inner].shape),
+                               atol=1e-9)
+    phase = (x[:, 0] > 0.5).astype(np.int64)
+    g1 = -2.0 * g[::-1]
+    f2 = np.where(phase == 1, x @ g1 + 3.0, f)
+    base = np.full((n, dim), 7.0)
+    rows = inner.copy()
+    one = ops.gradient_same_phase(*args, f2, vol, phase, rows, base)
+    want = np.where(phase[:, None] == 1, g1, g)
+    np.testing.assert_allclose(one[inner], want[inner], atol=1e-9)
+    np.testing.assert_array_equal(one[~rows], base[~rows])
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_small_inverse(dim):
+    """The correction matrices' inverse: B^-1 for a regular B, the identity for a
+    (near) singular one."""
+    from numba import njit
+
+    @njit
+    def inv(B):
+        out = np.empty_like(B)
+        ops._inv_small(B, out)
+        return out
+    B = np.random.default_rng(dim).normal(size=(dim, dim)) + 3 * np.eye(dim)
+    np.testing.assert_allclose(inv(B) @ B, np.eye(dim), atol=1e-13)
+    S = np.ones((dim, dim))
+    np.testing.assert_array_equal(inv(S), np.eye(dim))
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_kernel_sum_gradient_is_the_pair_sum(dim):
+    """grad_i sum_j W_ij = sum_j F_ij x_ij, against the pair sum over a KD-tree's pairs
+    (the form Fickian shifting sums)."""
+    from scipy.spatial import cKDTree
+
+    from sphehd.kernels import F
+    x, nl, vol, inner = cloud(dim)
+    h = nl.h
+    got = ops.kernel_sum_gradient(nl.ptr, nl.col, nl.x_all, nl.Fij, nl.n)
+    i, j = cKDTree(x).query_pairs(2 * h, output_type="ndarray").T
+    d = x[i] - x[j]
+    f = F(np.linalg.norm(d, axis=1), h, dim)[:, None] * d
+    want = np.stack([np.bincount(i, f[:, a], nl.n) - np.bincount(j, f[:, a], nl.n)
+                     for a in range(dim)], axis=1)
+    np.testing.assert_allclose(got, want, rtol=1e-10, atol=1e-10 * np.abs(want).max())
+
+
+def test_one_dimensional_positions_are_a_named_error():
+    x = np.linspace(0, 1, 5)[:, None]
+    ptr = np.zeros(6, dtype=np.int64)
+    col = np.zeros(0, dtype=np.uint32)
+    with pytest.raises(ValueError, match="2D or 3D"):
+        ops.gradient(ptr, col, x, np.zeros(0), np.zeros(5), np.ones(5), 5,
+                     np.ones((5, 1, 1)), True)
+
+
 def test_laplacian_of_quadratic_field():
     """L(f; a = 1) of f = x^2 + 3 y^2 (Laplacian 8) in the bulk: raw, 0.77 % off on a
     lattice (kernel-sum quadrature error at h = 1.5 dx); normalised, exact on a lattice.
