@@ -140,7 +140,8 @@ def main(argv=None):
                       help="every validation case at a moderate resolution, <= 45 min on 2 cores")
     tier.add_argument("--full", dest="tier", action="store_const", const="full",
                       help="every bound at its stated resolution, hours; resumes")
-    va.add_argument("--cases", default=None, help="comma-separated subset of case names")
+    va.add_argument("--cases", default=None,
+                    help="comma-separated subset of case or run names")
     va.add_argument("--threads", type=int, default=None, metavar="N",
                     help="Numba threads (default: NUMBA_NUM_THREADS, else every core)")
     va.add_argument("--out", default=None, help="report folder (default runs/validate-TIER)")
@@ -257,7 +258,8 @@ def main(argv=None):
             cases = None
             if args.cases:
                 cases = [c.strip() for c in args.cases.split(",")]
-                known = sorted({r.case for r in va_mod.TIERS[tier_name]})
+                known = sorted({r.case for r in va_mod.TIERS[tier_name]}
+                               | {r.name for r in va_mod.TIERS[tier_name]})
                 for c in cases:
                     if c not in known:
                         from .params import unknown_key

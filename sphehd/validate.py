@@ -69,8 +69,11 @@ class Study:
 
 
 def _drops(res, t_end=300.0, names=("sd1", "sd2", "sd3", "sd4", "sd5")):
+    # SD5 drifts sideways (a symmetry-breaking instability): its final D and surface
+    # velocity follow round-off, so it is checked on its mean D ahead of the drift
     return [Run(f"ehd_drop_{s}", "ehd_drop", {"preset": s, "resolution": res, "t_end": t_end},
-                "D", ("D", "D_moments", "u_theta_45")) for s in names]
+                "D", ("D_before_drift",) if s == "sd5" else ("D", "D_moments", "u_theta_45"))
+            for s in names]
 
 
 TIERS = {
@@ -281,8 +284,8 @@ def execute(run, folder, resume=False, setup=None, write=True):
 
 def run_validation(out, tier="quick", cases=None, resume=None, record=RECORD, figures=True):
     """Run ``tier`` (quick, standard or full) into ``out``; write report.md / report.html
-    and the figures; return the report rows. ``cases`` limits the runs to these case
-    names; ``resume`` (default: True for full) keeps complete run folders."""
+    and the figures; return the report rows. ``cases`` limits the runs to these case or
+    run names; ``resume`` (default: True for full) keeps complete run folders."""
     if tier not in TIERS:
         raise ValueError(f"tier {tier!r} not in {sorted(TIERS)}")
     resume = (tier == "full") if resume is None else resume
@@ -291,7 +294,7 @@ def run_validation(out, tier="quick", cases=None, resume=None, record=RECORD, fi
     rec = read_record(record).get(tier, {})
     rows = []
     for run in TIERS[tier]:
-        if cases and run.case not in cases:
+        if cases and run.case not in cases and run.name not in cases:
             continue
         res, series, wall, resumed = execute(run, out / run.name, resume=resume)
         doc = (get_case(run.case).__doc__ or "").strip().splitlines()[0]
@@ -330,7 +333,7 @@ def record_regression(tier, out, cases=None, seeds=(1, 2), record=RECORD):
     entries = data.get(tier, {})
     commit = git_commit()
     for run in TIERS[tier]:
-        if cases and run.case not in cases:
+        if cases and run.case not in cases and run.name not in cases:
             continue
         base, _, wall, _ = execute(run, out / run.name)
         if not run.regress:
