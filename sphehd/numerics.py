@@ -60,7 +60,7 @@ class Numerics:
     electric_gradient: str = param("phase_normal", choices=("full", "phase_normal"),
                                    doc="E = -grad phi at the interface: over all neighbours, "
                                        "or one-sided over the row's own phase in its normal "
-                                       "component (the default; 2D; physics/electric.py)")
+                                       "component (the default; physics/electric.py)")
     potential_operator: str = param("harmonic", choices=("harmonic", "ghost_fluid"),
                                     doc="div(cond grad phi) across the interface: pair "
                                         "Laplacian with the harmonic mean, or the ghost-"

@@ -189,12 +189,6 @@ def invert_small(B, out, dim):
 
 
 @njit(cache=True, inline="always")
-def _inv_small(B, out):
-    """:func:`invert_small` of a (dim, dim) array."""
-    invert_small(B, out, B.shape[0])
-
-
-@njit(cache=True, inline="always")
 def apply_correction(Linv, i, g, use_corr, out, dim):
     """out[i] = Linv[i] @ g[:dim] (Bonet-Lok corrected) or g[:dim]."""
     for a in range(dim):
@@ -205,12 +199,6 @@ def apply_correction(Linv, i, g, use_corr, out, dim):
             out[i, a] = s
         else:
             out[i, a] = g[a]
-
-
-@njit(cache=True, inline="always")
-def store_corrected(Linv, i, g, use_corr, out):
-    """:func:`apply_correction` with dim = out.shape[1]."""
-    apply_correction(Linv, i, g, use_corr, out, out.shape[1])
 
 
 @njit(cache=True, inline="always")
@@ -330,9 +318,6 @@ def gradient_same_phase(ptr, col, x_all, Fij, f_all, vol_all, phase_all, rows, b
         else:
             _same_phase_row(ptr, col, x_all, Fij, f_all, vol_all, phase_all, i, out, 3)
     return out
-
-
-gradient_same_phase_2d = gradient_same_phase     # the name physics/electric.py calls
 
 
 @njit(cache=True, inline="always")

@@ -433,29 +433,32 @@ def test_ehd_drop_sd5_40_runs_to_300_s():
     assert m["D_before_drift"] < 0.0        # oblate, as SD5 must be
 
 
-@pytest.mark.parametrize("jitter", [0.0, 0.15])
-def test_one_sided_gradient_keeps_each_phase_field_up_to_the_interface(jitter):
+@pytest.mark.parametrize("dim,jitter", [(2, 0.0), (2, 0.15), (3, 0.15)])
+def test_one_sided_gradient_keeps_each_phase_field_up_to_the_interface(dim, jitter):
     """phi piecewise linear with a kink at x = 0.5 (E_x jumps by the conductivity ratio
-    20, E_y continuous): the same-phase gradient is exact on every band row, the full
-    gradient averages the two slopes over the kernel support."""
-    n = 40
+    20, the other components continuous): the same-phase gradient is exact on every band
+    row, the full gradient averages the two slopes over the kernel support."""
+    n = 40 if dim == 2 else 16
     dx = 1.0 / n
-    parts = lattice_particles((0.0, 0.0), (1.0, 1.0), dx, jitter=jitter, seed=5)
+    lo, hi = (0.0,) * dim, (1.0,) * dim
+    parts = lattice_particles(lo, hi, dx, jitter=jitter, seed=5)
     x = parts.x
     parts.phase[:] = (x[:, 0] < 0.5).astype(np.int32)
-    m = Model(parts, Box((0.0, 0.0), (1.0, 1.0)), dx,
+    m = Model(parts, Box(lo, hi), dx,
               [Fluid(rho=1.0, mu=1.0, cond=1.0), Fluid(rho=1.0, mu=1.0, cond=0.05)], [])
     nl = m.ctx.nl
-    g_in, g_out = np.array([20.0, 0.3]), np.array([1.0, 0.3])   # cond g_x continuous
+    tang = [0.3, -0.2][:dim - 1]
+    g_in, g_out = np.array([20.0] + tang), np.array([1.0] + tang)   # cond g_x continuous
     xa = nl.x_all
     phi_all = np.where(xa[:, 0] < 0.5, g_in @ (xa - 0.5).T, g_out @ (xa - 0.5).T)
     full = ops.gradient(nl.ptr, nl.col, xa, nl.Fij, phi_all, m.ctx.vol_all, nl.n, m.ctx.Linv,
                         True)
     rows = np.abs(x[:, 0] - 0.5) < 2 * m.h
-    rows &= (x[:, 1] > 3 * m.h) & (x[:, 1] < 1 - 3 * m.h)      # away from the walls
+    for a in range(1, dim):                                     # away from the walls
+        rows &= (x[:, a] > 3 * m.h) & (x[:, a] < 1 - 3 * m.h)
     phase_all = m.particles.phase[m.ctx.src_all]
-    one = ops.gradient_same_phase_2d(nl.ptr, nl.col, xa, nl.Fij, phi_all, m.ctx.vol_all,
-                                     phase_all, rows, full)
+    one = ops.gradient_same_phase(nl.ptr, nl.col, xa, nl.Fij, phi_all, m.ctx.vol_all,
+                                  phase_all, rows, full)
     exact = np.where((x[:, 0] < 0.5)[:, None], g_in, g_out)
     assert np.abs(one[rows] - exact[rows]).max() < 1e-9
     assert np.abs(full[rows, 0] - exact[rows, 0]).max() > 5.0     # smeared across
@@ -535,15 +538,38 @@ def test_traction_force_needs_two_phases():
               [el], numerics=Numerics(electric_force="traction"))
 
 
-def test_default_field_gradient_is_2d_only_with_a_named_error():
-    # the default one-sided normal gradient has no 3D path: a 3D model is
-    # refused before any JIT with the parameter's name, and runs with "full"
+def test_default_field_gradient_in_3d_is_one_sided_at_the_interface_only():
+    """3D layers in series (x < 0.5: cond 0.1, eps 2; else cond 1, eps 1) between
+    electrodes at x = 0 and 1, jittered particles: with the default
+    electric_gradient = "phase_normal" the potential is that of "full" and E differs
+    from "full" only within the kernel support of the interface, where E_x is closer to
+    the layered solution E_x = -J / cond, J = 1 / (0.5 / 0.1 + 0.5 / 1) (measured at
+    dx = 1/12: max error 0.13 one-sided, 0.57 full, |E_x| = 1.8 in the low-cond layer)."""
     from sphehd.numerics import Numerics
-    dx = 1.0 / 4
+    from sphehd.physics.interface import InterfaceGeometry
+    dx = 1.0 / 12
     lo, hi = (0.0, 0.0, 0.0), (1.0, 1.0, 1.0)
-    el = ElectricField({"z-": ScalarBC("dirichlet", 0.0), "z+": ScalarBC("dirichlet", 1.0)})
-    fluid = [Fluid(rho=1.0, mu=1.0, eps=2.0, cond=3.0)]
-    with pytest.raises(ConfigError, match="electric_gradient.*'full'"):
-        Model(lattice_particles(lo, hi, dx), Box(lo, hi), dx, fluid, [el])
-    Model(lattice_particles(lo, hi, dx), Box(lo, hi), dx, fluid, [el],
-          numerics=Numerics(electric_gradient="full"))
+    got = {}
+    for eg in ("phase_normal", "full"):
+        parts = lattice_particles(lo, hi, dx, jitter=0.1, seed=4)
+        parts.phase[:] = (parts.x[:, 0] < 0.5).astype(np.int32)
+        el = ElectricField({"x-": ScalarBC("dirichlet", 0.0), "x+": ScalarBC("dirichlet", 1.0)})
+        m = Model(parts, Box(lo, hi), dx, [Fluid(rho=1.0, mu=1.0, eps=1.0, cond=1.0),
+                                           Fluid(rho=1.0, mu=1.0, eps=2.0, cond=0.1)], [el],
+                  geometry=InterfaceGeometry(), numerics=Numerics(electric_gradient=eg))
+        m.terms[0].geometry_stage(m, m.ctx)
+        el.potential_stage(m, m.ctx)
+        got[eg] = (m.ctx.phi, m.ctx.E, m.ctx.a_e)
+    x = m.particles.x
+    (phi1, E1, a1), (phi0, E0, a0) = got["phase_normal"], got["full"]
+    assert np.array_equal(phi1, phi0)
+    assert np.all(np.isfinite(E1)) and np.all(np.isfinite(a1))
+    differs = np.any(E1 != E0, axis=1)
+    assert differs.any() and np.all(np.abs(x[differs, 0] - 0.5) < 2 * m.h)
+    J = 1.0 / (0.5 / 0.1 + 0.5 / 1.0)
+    Ex = np.where(x[:, 0] < 0.5, -J / 0.1, -J / 1.0)
+    band = np.all((x[:, 1:] > 0.25) & (x[:, 1:] < 0.75), axis=1) \
+        & (np.abs(x[:, 0] - 0.5) < 3 * dx)
+    err1 = np.abs(E1[band, 0] - Ex[band]).max()
+    err0 = np.abs(E0[band, 0] - Ex[band]).max()
+    assert err1 < 0.1 * np.abs(Ex).max() < err0

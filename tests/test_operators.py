@@ -114,7 +114,7 @@ def test_small_inverse(dim):
     @njit
     def inv(B):
         out = np.empty_like(B)
-        ops._inv_small(B, out)
+        ops.invert_small(B, out, B.shape[0])
         return out
     B = np.random.default_rng(dim).normal(size=(dim, dim)) + 3 * np.eye(dim)
     np.testing.assert_allclose(inv(B) @ B, np.eye(dim), atol=1e-13)

@@ -20,7 +20,7 @@ their sources, and the same :func:`sphehd.linalg.solve` as the PPE (CG + AMG, to
   ``numerics.electric_gradient = "phase_normal"`` (the default): on the particles within
   one kernel support of a change of eps or cond the normal component of the gradient (n
   from the colour gradient) takes only the neighbours of the particle's own phase (with
-  their own correction matrix; :func:`sphehd.operators.gradient_same_phase_2d`), so E_n
+  their own correction matrix; :func:`sphehd.operators.gradient_same_phase`), so E_n
   keeps each phase's value up to the interface, where it jumps by the conductivity ratio,
   instead of averaging the two over the support; the tangential component, continuous
   across the interface, keeps the full support. The Maxwell stress then jumps within one
@@ -35,8 +35,7 @@ their sources, and the same :func:`sphehd.linalg.solve` as the PPE (CG + AMG, to
   force correctly. At resolution 80 SD5's sideways drift reaches 0.5 a at t = 206 s (235
   s with "full"). Further numbers in docs/decisions.md (SD1 at 240: -0.4 % against
   Basilisk, "full" -1.8 %; SD4 at 240 -10.0 %, "full" -13.8 %; the mean error of SD1-SD5
-  at 80 3.7 %, "full" 4.8 %; SPEC V4's surface velocity within 15 %, "full" 28 % low);
-  2D only, so a 3D model must set ``"full"``.
+  at 80 3.7 %, "full" 4.8 %; SPEC V4's surface velocity within 15 %, "full" 28 % low).
 * Free charge: q = div(eps E) (corrected difference divergence); in the perfect mode the
   model has no free charge and q is reported as computed (round-off level in the bulk).
 * Force: divergence of the Maxwell stress T = eps (E E - 1/2 |E|^2 I) (SPEC 1-2), with T
@@ -94,100 +93,68 @@ def maxwell_stress(E_all, eps_all):
     return out
 
 
+@njit(cache=True, inline="always")
+def _stress_divergence_row(ptr, col, x_all, Fij, T_all, vol_all, rho_all, Linv, balanced, i,
+                           out, dim):
+    G = ops.stack_tensor(3, np.float64)     # G[c, a, b] = sum_j w_ij (T_j - T_i)_ab dW_c
+    for c in range(dim):
+        for a in range(dim):
+            for b in range(dim):
+                G[c, a, b] = 0.0
+    ti = ops.stack_matrix(3, np.float64)
+    for a in range(dim):
+        for b in range(dim):
+            ti[a, b] = T_all[i, a, b]
+    vi2 = vol_all[i] * vol_all[i]
+    for k in range(ptr[i], ptr[i + 1]):
+        j = col[k]
+        if balanced:
+            wgt = (vi2 + vol_all[j] * vol_all[j]) / (vol_all[i] * (rho_all[i] + rho_all[j]))
+        else:
+            wgt = vol_all[j] / rho_all[i]
+        f = wgt * Fij[k]
+        for c in range(dim):
+            fc = f * (x_all[i, c] - x_all[j, c])
+            for a in range(dim):
+                for b in range(dim):
+                    G[c, a, b] += fc * (T_all[j, a, b] - ti[a, b])
+    for a in range(dim):
+        s = 0.0
+        for b in range(dim):
+            for c in range(dim):
+                s += Linv[i, b, c] * G[c, a, b]
+        out[i, a] = s
+
+
 @njit(parallel=True, cache=True)
-def _stress_divergence_2d(ptr, col, x_all, Fij, T_all, vol_all, rho_all, n, Linv, balanced,
-                          rows):
-    """2D path of :func:`stress_divergence` with scalar accumulators (no per-particle
-    array): the same sums in the same order, about twice as fast."""
-    out = np.zeros((n, 2))
+def stress_divergence_kernel(ptr, col, x_all, Fij, T_all, vol_all, rho_all, n, Linv, balanced,
+                             rows):
+    """:func:`stress_divergence` on the rows of the mask ``rows`` (0 elsewhere)."""
+    dim = x_all.shape[1]
+    ops.check_dim(dim)
+    out = np.zeros((n, dim))
     for i in prange(n):
         if not rows[i]:
             continue
-        vi2 = vol_all[i] * vol_all[i]
-        t00 = T_all[i, 0, 0]
-        t01 = T_all[i, 0, 1]
-        t10 = T_all[i, 1, 0]
-        t11 = T_all[i, 1, 1]
-        g000 = 0.0
-        g001 = 0.0
-        g010 = 0.0
-        g011 = 0.0
-        g100 = 0.0
-        g101 = 0.0
-        g110 = 0.0
-        g111 = 0.0
-        for k in range(ptr[i], ptr[i + 1]):
-            j = col[k]
-            if balanced:
-                wgt = (vi2 + vol_all[j] * vol_all[j]) / (vol_all[i] * (rho_all[i] + rho_all[j]))
-            else:
-                wgt = vol_all[j] / rho_all[i]
-            f = wgt * Fij[k]
-            d00 = T_all[j, 0, 0] - t00
-            d01 = T_all[j, 0, 1] - t01
-            d10 = T_all[j, 1, 0] - t10
-            d11 = T_all[j, 1, 1] - t11
-            f0 = f * (x_all[i, 0] - x_all[col[k], 0])
-            f1 = f * (x_all[i, 1] - x_all[col[k], 1])
-            g000 += f0 * d00
-            g001 += f0 * d01
-            g010 += f0 * d10
-            g011 += f0 * d11
-            g100 += f1 * d00
-            g101 += f1 * d01
-            g110 += f1 * d10
-            g111 += f1 * d11
-        # out_a = sum_b sum_c Linv[b, c] G[c, a, b], in the generic loop order (b, then c)
-        out[i, 0] = (Linv[i, 0, 0] * g000 + Linv[i, 0, 1] * g100) \
-            + Linv[i, 1, 0] * g001 + Linv[i, 1, 1] * g101
-        out[i, 1] = (Linv[i, 0, 0] * g010 + Linv[i, 0, 1] * g110) \
-            + Linv[i, 1, 0] * g011 + Linv[i, 1, 1] * g111
+        if dim == 2:
+            _stress_divergence_row(ptr, col, x_all, Fij, T_all, vol_all, rho_all, Linv,
+                                   balanced, i, out, 2)
+        else:
+            _stress_divergence_row(ptr, col, x_all, Fij, T_all, vol_all, rho_all, Linv,
+                                   balanced, i, out, 3)
     return out
 
 
 def stress_divergence(ptr, col, x_all, Fij, T_all, vol_all, rho_all, n, Linv, balanced,
                       rows=None):
     """Acceleration (div T)_i / rho_i, shape (n, dim), in the stress or balanced form
-    (module docstring); Bonet-Lok corrected. ``rows``: a boolean mask of the rows to
-    compute (the others are 0), e.g. the band where the force is applied."""
+    (module docstring); Bonet-Lok corrected. ``T_all`` (n_all, dim, dim); ``rows``: a
+    boolean mask of the rows to compute (the others are 0), e.g. the band where the
+    force is applied."""
     if rows is None:
         rows = np.ones(n, dtype=np.bool_)
-    if x_all.shape[1] == 2:
-        return _stress_divergence_2d(ptr, col, x_all, Fij, T_all, vol_all, rho_all, n, Linv,
-                                     balanced, rows)
-    return _stress_divergence_nd(ptr, col, x_all, Fij, T_all, vol_all, rho_all, n, Linv,
-                                 balanced, rows)
-
-
-@njit(parallel=True, cache=True)
-def _stress_divergence_nd(ptr, col, x_all, Fij, T_all, vol_all, rho_all, n, Linv, balanced,
-                          rows):
-    dim = x_all.shape[1]
-    out = np.zeros((n, dim))
-    for i in prange(n):
-        if not rows[i]:
-            continue
-        vi2 = vol_all[i] * vol_all[i]
-        G = np.zeros((dim, dim, dim))       # G[c, a, b] = sum_j w_ij (T_j - T_i)_ab dW_c
-        for k in range(ptr[i], ptr[i + 1]):
-            j = col[k]
-            if balanced:
-                wgt = (vi2 + vol_all[j] * vol_all[j]) / (vol_all[i] * (rho_all[i] + rho_all[j]))
-            else:
-                wgt = vol_all[j] / rho_all[i]
-            f = wgt * Fij[k]
-            for c in range(dim):
-                fc = f * (x_all[i, c] - x_all[col[k], c])
-                for a in range(dim):
-                    for b in range(dim):
-                        G[c, a, b] += fc * (T_all[j, a, b] - T_all[i, a, b])
-        for a in range(dim):
-            s = 0.0
-            for b in range(dim):
-                for c in range(dim):
-                    s += Linv[i, b, c] * G[c, a, b]
-            out[i, a] = s
-    return out
+    return stress_divergence_kernel(ptr, col, x_all, Fij, T_all, vol_all, rho_all, n, Linv,
+                                    balanced, rows)
 
 
 @njit(parallel=True, cache=True)
@@ -302,11 +269,6 @@ class ElectricField(Term):
             if model.dim != 2:
                 raise ConfigError("numerics.potential_operator = 'ghost_fluid' is 2D only; "
                                   "use 'harmonic'")
-        eg = model.numerics.electric_gradient
-        if eg != "full" and model.dim != 2:
-            raise ConfigError(f"numerics.electric_gradient = {eg!r} (the default is "
-                              f"'phase_normal') is 2D only; set electric_gradient = 'full' "
-                              f"for a {model.dim}D model")
         if model.numerics.electric_force == "traction" and (len(model.fluids) != 2
                                                             or model.dim != 2):
             raise ConfigError("numerics.electric_force = 'traction' needs two phases in 2D "
@@ -421,8 +383,8 @@ class ElectricField(Term):
         g1 = None
         if eg != "full" or traction:
             phase_all = model.particles.phase[ctx.src_all]
-            g1 = ops.gradient_same_phase_2d(nl.ptr, nl.col, nl.x_all, nl.Fij, phi_all,
-                                            ctx.vol_all, phase_all, band0, gphi)
+            g1 = ops.gradient_same_phase(nl.ptr, nl.col, nl.x_all, nl.Fij, phi_all,
+                                         ctx.vol_all, phase_all, band0, gphi)
         if eg == "phase_normal":
             gC = ctx.gradC
             if gC is not None:
@@ -478,7 +440,7 @@ class ElectricField(Term):
         phase the bulk force q E - 1/2 |E|^2 grad eps vanishes and div T is the jump
         [T.n] = (T_O - T_S).n on the interface (n from the drop S = phase 1 into the bulk
         O = phase 0). The drop side's field E_S comes from the one-sided gradient ``g1``
-        (:func:`sphehd.operators.gradient_same_phase_2d`; on bulk particles the kernel
+        (:func:`sphehd.operators.gradient_same_phase`; on bulk particles the kernel
         mean of their drop neighbours' E_S), the bulk side's from the jump conditions
         (E_t continuous; cond_S E_n,S = cond_O E_n,O, or eps for the perfect mode):
 

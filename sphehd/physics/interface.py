@@ -82,35 +82,51 @@ def adami_curvature(ptr, col, x_all, Fij, nhat_all, rel_all, vol_all, n):
     return kappa
 
 
+@njit(cache=True, inline="always")
+def _corrected_curvature_row(ptr, col, x_all, Fij, nhat_all, rel_all, vol_all, i, kappa, dim):
+    G = ops.stack_matrix(3, np.float64)
+    B = ops.stack_matrix(3, np.float64)
+    for a in range(dim):
+        for b in range(dim):
+            G[a, b] = 0.0
+            B[a, b] = 0.0
+    for k in range(ptr[i], ptr[i + 1]):
+        j = col[k]
+        if not rel_all[j]:
+            continue
+        f = vol_all[j] * Fij[k]
+        for a in range(dim):
+            for b in range(dim):
+                G[a, b] += f * (x_all[i, a] - x_all[j, a]) * (nhat_all[j, b] - nhat_all[i, b])
+                B[a, b] -= f * (x_all[i, a] - x_all[j, a]) * (x_all[i, b] - x_all[j, b])
+    Binv = ops.stack_matrix(3, np.float64)
+    ops.invert_small(B, Binv, dim)
+    s = 0.0
+    for a in range(dim):
+        for b in range(dim):
+            s += Binv[a, b] * G[b, a]
+    kappa[i] = -s
+
+
 @njit(parallel=True, cache=True)
 def corrected_curvature(ptr, col, x_all, Fij, nhat_all, rel_all, vol_all, n):
     """kappa_i = -tr(B_i^-1 G_i) over reliable neighbours, with
     G_ab = sum_j V_j dW_a (n^_j - n^_i)_b and B the Bonet-Lok matrix of the same truncated
     neighbourhood: exact for a linear normal field even where the band of reliable
-    normals cuts the kernel support (the band edges, where the Adami form is biased)."""
+    normals cuts the kernel support (the band edges, where the Adami form is biased).
+    0 at the rows without a reliable normal; shape (n,)."""
     dim = x_all.shape[1]
+    ops.check_dim(dim)
     kappa = np.zeros(n)
     for i in prange(n):
         if not rel_all[i]:
             continue
-        G = np.zeros((dim, dim))
-        B = np.zeros((dim, dim))
-        for k in range(ptr[i], ptr[i + 1]):
-            j = col[k]
-            if not rel_all[j]:
-                continue
-            f = vol_all[j] * Fij[k]
-            for a in range(dim):
-                for b in range(dim):
-                    G[a, b] += f * (x_all[i, a] - x_all[col[k], a]) * (nhat_all[j, b] - nhat_all[i, b])
-                    B[a, b] -= f * (x_all[i, a] - x_all[col[k], a]) * (x_all[i, b] - x_all[col[k], b])
-        Binv = np.zeros((dim, dim))
-        ops._inv_small(B, Binv)
-        s = 0.0
-        for a in range(dim):
-            for b in range(dim):
-                s += Binv[a, b] * G[b, a]
-        kappa[i] = -s
+        if dim == 2:
+            _corrected_curvature_row(ptr, col, x_all, Fij, nhat_all, rel_all, vol_all, i,
+                                     kappa, 2)
+        else:
+            _corrected_curvature_row(ptr, col, x_all, Fij, nhat_all, rel_all, vol_all, i,
+                                     kappa, 3)
     return kappa
 
 

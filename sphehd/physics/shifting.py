@@ -15,10 +15,10 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit, prange
-from scipy.spatial import cKDTree
 
 from .. import operators as ops
-from ..kernels import F as kernel_F
+from ..kernels import KERNEL_CODES
+from ..neighbors import build_neighbors, neighbors_of_points
 
 
 def xu_shift(model, ctx, vmax, dt):
@@ -32,35 +32,28 @@ def xu_shift(model, ctx, vmax, dt):
 
 
 def fickian_relax(x, move, dx, iterations=40, h_over_dx=1.5, kernel="wendland", beta=0.1):
-    """Positions with the particles ``move`` (indices) moved ``iterations`` times down the
-    gradient of the kernel sum C_i = dx^2 sum_j W_ij over all particles (Fickian shifting,
-    dr = -D grad C with D = ``beta`` h^2 per iteration; Lind et al. 2012, J. Comput. Phys.
-    231); the others stay. Evens out the number density where an arrangement was built
-    or re-laid (the ring-lattice seam of the drop cases, the edges of a re-laid interface
-    band: :mod:`sphehd.physics.relay`). Plain NumPy / SciPy, for a set-up step, not for
-    every time step."""
+    """Positions (n, dim) with the particles ``move`` (indices) moved ``iterations`` times
+    down the gradient of the kernel sum C_i = dx^2 sum_j W_ij over all particles
+    (Fickian shifting, dr = -D grad C with D = ``beta`` h^2 per iteration; Lind et al.
+    2012, J. Comput. Phys. 231); the others stay. Evens out the number density where an
+    arrangement was built or re-laid (the ring-lattice seam of the drop cases, the edges
+    of a re-laid interface band: :mod:`sphehd.physics.relay`). A set-up step, not one
+    for every time step: each iteration searches the neighbours of the moved particles
+    among those that can reach them (:func:`sphehd.neighbors.build_neighbors`) and
+    takes the gradient from :func:`sphehd.operators.kernel_sum_gradient`."""
     x = np.array(x, dtype=np.float64)
-    move = np.asarray(move, dtype=np.int64)
+    move = np.unique(np.asarray(move, dtype=np.int64))
     if move.size == 0 or iterations <= 0:
         return x
     h = h_over_dx * dx
     rc = 2.0 * h
-    # the particles that can reach a moved one during the iterations
-    reach = cKDTree(x).query_ball_point(x[move], rc + 0.5 * iterations * beta * h + dx)
-    near = np.unique(np.concatenate([np.asarray(j, dtype=np.int64) for j in reach]
-                                    + [move]))
-    loc = np.searchsorted(near, move)
-    is_moved = np.zeros(near.size, dtype=bool)
-    is_moved[loc] = True
+    # the particles that can reach a moved one during the iterations, the moved ones first
+    _, near = neighbors_of_points(x[move], x, rc + 0.5 * iterations * beta * h + dx)
+    idx = np.concatenate([move, np.setdiff1d(near, move)])
     for _ in range(iterations):
-        xn = x[near]
-        pairs = cKDTree(xn).query_pairs(rc, output_type="ndarray")
-        i, j = pairs[:, 0], pairs[:, 1]
-        d = xn[i] - xn[j]
-        f = (kernel_F(np.linalg.norm(d, axis=1), h, x.shape[1], kernel) * dx * dx)[:, None] * d
-        grad = np.stack([np.bincount(i, f[:, k], near.size) - np.bincount(j, f[:, k], near.size)
-                         for k in range(x.shape[1])], axis=1)
-        x[near[is_moved]] -= beta * h * h * grad[is_moved]
+        nl = build_neighbors(x[idx], move.size, h, KERNEL_CODES[kernel], rc=rc)
+        grad = ops.kernel_sum_gradient(nl.ptr, nl.col, nl.x_all, nl.Fij, nl.n)
+        x[move] -= beta * h * h * (dx * dx * grad)
     return x
 
 
@@ -70,64 +63,46 @@ def correct_fields(model, ctx, dr, fields_all):
     (three separate gradients took twice as long at 40k particles)."""
     nl = ctx.nl
     F = np.ascontiguousarray(np.stack([np.asarray(f, dtype=np.float64) for f in fields_all]))
-    kern = _shift_correct_2d if nl.x_all.shape[1] == 2 else _shift_correct
-    out = kern(nl.ptr, nl.col, nl.x_all, nl.Fij, F, ctx.vol_all, nl.n, ctx.Linv,
-               np.ascontiguousarray(dr))
+    out = shift_correct_kernel(nl.ptr, nl.col, nl.x_all, nl.Fij, F, ctx.vol_all, nl.n,
+                               ctx.Linv, np.ascontiguousarray(dr))
     return [out[c] for c in range(out.shape[0])]
 
 
-@njit(parallel=True, cache=True)
-def _shift_correct(ptr, col, x_all, Fij, F, vol_all, n, Linv, dr):
-    """out[c, i] = F[c, i] + dr_i . L_i sum_j V_j (F[c, j] - F[c, i]) dW_ij/r_ij x_ij,
-    the same sums as :func:`sphehd.operators.gradient` with the correction on. The
-    fields of a row are done one after the other while its neighbour data is in cache."""
-    nf = F.shape[0]
-    dim = x_all.shape[1]
-    out = np.empty((nf, n))
-    for i in prange(n):
-        for c in range(nf):
-            fi = F[c, i]
-            g0 = 0.0
-            g1 = 0.0
-            g2 = 0.0
-            for k in range(ptr[i], ptr[i + 1]):
-                j = col[k]
-                f = vol_all[j] * (F[c, j] - fi) * Fij[k]
-                g0 += f * (x_all[i, 0] - x_all[col[k], 0])
-                if dim > 1:
-                    g1 += f * (x_all[i, 1] - x_all[col[k], 1])
-                if dim > 2:
-                    g2 += f * (x_all[i, 2] - x_all[col[k], 2])
-            s = fi
+@njit(cache=True, inline="always")
+def _shift_correct_row(ptr, col, x_all, Fij, F, vol_all, Linv, dr, i, out, dim):
+    g = ops.stack_vector(3, np.float64)
+    for c in range(F.shape[0]):
+        fi = F[c, i]
+        for a in range(dim):
+            g[a] = 0.0
+        for k in range(ptr[i], ptr[i + 1]):
+            j = col[k]
+            f = vol_all[j] * (F[c, j] - fi) * Fij[k]
             for a in range(dim):
-                ga = Linv[i, a, 0] * g0
-                if dim > 1:
-                    ga += Linv[i, a, 1] * g1
-                if dim > 2:
-                    ga += Linv[i, a, 2] * g2
-                s += dr[i, a] * ga
-            out[c, i] = s
-    return out
+                g[a] += f * (x_all[i, a] - x_all[j, a])
+        s = fi
+        for a in range(dim):
+            ga = 0.0
+            for b in range(dim):
+                ga += Linv[i, a, b] * g[b]
+            s += dr[i, a] * ga
+        out[c, i] = s
 
 
 @njit(parallel=True, cache=True)
-def _shift_correct_2d(ptr, col, x_all, Fij, F, vol_all, n, Linv, dr):
-    """2D path of :func:`_shift_correct`: the pair weight once per pair, then the fields."""
-    nf = F.shape[0]
-    out = np.empty((nf, n))
+def shift_correct_kernel(ptr, col, x_all, Fij, F, vol_all, n, Linv, dr):
+    """out[c, i] = F[c, i] + dr_i . L_i sum_j V_j (F[c, j] - F[c, i]) dW_ij/r_ij x_ij for
+    the fields ``F`` (nf, n_all), shape (nf, n): the sums of
+    :func:`sphehd.operators.gradient` with the correction on. The fields of a row are
+    done one after the other while its neighbour data is in cache."""
+    dim = x_all.shape[1]
+    ops.check_dim(dim)
+    out = np.empty((F.shape[0], n))
     for i in prange(n):
-        for c in range(nf):
-            out[c, i] = 0.0
-        for c in range(nf):
-            fi = F[c, i]
-            g0 = 0.0
-            g1 = 0.0
-            for k in range(ptr[i], ptr[i + 1]):
-                f = vol_all[col[k]] * (F[c, col[k]] - fi) * Fij[k]
-                g0 += f * (x_all[i, 0] - x_all[col[k], 0])
-                g1 += f * (x_all[i, 1] - x_all[col[k], 1])
-            out[c, i] = fi + dr[i, 0] * (Linv[i, 0, 0] * g0 + Linv[i, 0, 1] * g1) \
-                + dr[i, 1] * (Linv[i, 1, 0] * g0 + Linv[i, 1, 1] * g1)
+        if dim == 2:
+            _shift_correct_row(ptr, col, x_all, Fij, F, vol_all, Linv, dr, i, out, 2)
+        else:
+            _shift_correct_row(ptr, col, x_all, Fij, F, vol_all, Linv, dr, i, out, 3)
     return out
 
 

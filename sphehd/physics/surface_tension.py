@@ -22,39 +22,56 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from ..operators import store_corrected
+from .. import operators as ops
 from .base import Term
+
+
+@njit(cache=True, inline="always")
+def _csf_row(ptr, col, x_all, Fij, C_all, kappa_all, rel_all, vol_all, rho_all, gamma_all, Linv,
+             i, out, dim):
+    g = ops.stack_vector(3, np.float64)
+    for a in range(dim):
+        g[a] = 0.0
+    vi2 = vol_all[i] * vol_all[i]
+    for k in range(ptr[i], ptr[i + 1]):
+        j = col[k]
+        dc = C_all[j] - C_all[i]
+        if dc == 0.0:
+            continue
+        if rel_all[i] and rel_all[j]:
+            kij = 0.5 * (kappa_all[i] + kappa_all[j])
+        elif rel_all[i]:
+            kij = kappa_all[i]
+        elif rel_all[j]:
+            kij = kappa_all[j]
+        else:
+            continue
+        gij = 0.5 * (gamma_all[i] + gamma_all[j])
+        f = (vi2 + vol_all[j] * vol_all[j]) / (rho_all[i] + rho_all[j]) * gij * kij \
+            * dc * Fij[k]
+        for a in range(dim):
+            g[a] += f * (x_all[i, a] - x_all[j, a])
+    for a in range(dim):
+        g[a] /= vol_all[i]
+    ops.apply_correction(Linv, i, g, True, out, dim)
 
 
 @njit(parallel=True, cache=True)
 def csf_balanced(ptr, col, x_all, Fij, C_all, kappa_all, rel_all, vol_all, rho_all, gamma_all,
                  n, Linv):
+    """The balanced capillary acceleration a_s (module docstring), shape (n, dim), with the
+    pair curvature from the rows of ``rel_all`` (reliable normals) and the pair surface
+    tension the mean of ``gamma_all``; (n_all,) inputs."""
     dim = x_all.shape[1]
-    out = np.zeros((n, dim))
+    ops.check_dim(dim)
+    out = np.empty((n, dim))
     for i in prange(n):
-        vi2 = vol_all[i] * vol_all[i]
-        g = np.zeros(dim)
-        for k in range(ptr[i], ptr[i + 1]):
-            j = col[k]
-            dc = C_all[j] - C_all[i]
-            if dc == 0.0:
-                continue
-            if rel_all[i] and rel_all[j]:
-                kij = 0.5 * (kappa_all[i] + kappa_all[j])
-            elif rel_all[i]:
-                kij = kappa_all[i]
-            elif rel_all[j]:
-                kij = kappa_all[j]
-            else:
-                continue
-            gij = 0.5 * (gamma_all[i] + gamma_all[j])
-            f = (vi2 + vol_all[j] * vol_all[j]) / (rho_all[i] + rho_all[j]) * gij * kij \
-                * dc * Fij[k]
-            for a in range(dim):
-                g[a] += f * (x_all[i, a] - x_all[col[k], a])
-        for a in range(dim):
-            g[a] /= vol_all[i]
-        store_corrected(Linv, i, g, True, out)
+        if dim == 2:
+            _csf_row(ptr, col, x_all, Fij, C_all, kappa_all, rel_all, vol_all, rho_all,
+                     gamma_all, Linv, i, out, 2)
+        else:
+            _csf_row(ptr, col, x_all, Fij, C_all, kappa_all, rel_all, vol_all, rho_all,
+                     gamma_all, Linv, i, out, 3)
     return out
 
 
