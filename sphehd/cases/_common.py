@@ -64,16 +64,12 @@ class Tolerance:
     def judged(self, params):
         """``(True, "")`` when the bound applies to a run with ``params``, else
         ``(False, why)``."""
-        # the setup first (an equality), then resolution and end time
-        for key, want in sorted(self.at.items(), key=lambda kv: kv[0] in AT_LEAST_KEYS):
-            have = getattr(params, key, None)
-            if key == "resolution" and getattr(params, "dx", 0.0) > 0:
-                return False, f"stated at resolution >= {want:g}; this run sets dx instead"
-            if key in AT_LEAST_KEYS:
-                if have is None or have < want * (1 - 1e-9):
-                    return False, f"stated at {key} >= {want:g}; this run has {have:g}"
-            elif have != want:
-                return False, f"stated at {key} = {want!r}; this run has {have!r}"
+        # the setup first (equalities, then the default physical parameters), then
+        # resolution and end time
+        for key, want in self.at.items():
+            if key not in AT_LEAST_KEYS and getattr(params, key, None) != want:
+                return False, f"stated at {key} = {want!r}; this run has " \
+                    f"{getattr(params, key, None)!r}"
         if not self.general:
             changed = [f.name for f in dataclasses.fields(params)
                        if f.name not in RUN_KEYS and f.name not in self.at
@@ -81,6 +77,13 @@ class Tolerance:
             if changed:
                 return False, ("stated for the default physical parameters; this run sets "
                                + ", ".join(changed))
+        for key, want in self.at.items():
+            have = getattr(params, key, None)
+            if key == "resolution" and getattr(params, "dx", 0.0) > 0:
+                return False, f"stated at resolution >= {want:g}; this run sets dx instead"
+            if key in AT_LEAST_KEYS:
+                if have is None or have < want * (1 - 1e-9):
+                    return False, f"stated at {key} >= {want:g}; this run has {have:g}"
         return True, ""
 
     def at_text(self):

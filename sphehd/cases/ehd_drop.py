@@ -245,10 +245,10 @@ def _is_pure_preset(p):
 
 def tolerances(p: Params):
     rows = []
-    if _is_pure_preset(p):
+    if _is_pure_preset(p) and p.E0 == 1.0:
         rows.append(Tolerance("D", D_BASILISK[p.preset], "relative", D_BOUND[p.preset],
                               {"resolution": 240, "t_end": 300.0, "preset": p.preset},
-                              "Basilisk reference, SPEC V3"))
+                              "Basilisk 2D VOF, 64 cells per diameter"))
     eps_d, cond_d, eps_b, cond_b, gamma, _ = materials(p)
     S, R, M = ratios(p)
     if _is_pure_preset(p) and p.preset == "sd1" and p.E0 == 0.5:
@@ -256,14 +256,14 @@ def tolerances(p: Params):
         rows.append(Tolerance("D", an.D_2D(S, R, an.ca_e(eps_b, 0.5, p.R_drop, gamma)),
                               "relative", 0.05,
                               {"resolution": 240, "t_end": 300.0, "preset": "sd1", "E0": 0.5},
-                              "D_2D, SPEC V3 small-field check"))
+                              "small-deformation theory D_2D"))
     if _is_pure_preset(p) and p.preset == "sd4" and p.E0 == 0.25:
         # SPEC V4: the surface velocity at 45 degrees in the Stokes regime, on V3's drop
         rows.append(Tolerance("u_theta_45",
                               -an.circulation_U(eps_b, 0.25, p.R_drop, p.mu_b, S, R, M),
                               "relative", 0.15,
                               {"resolution": 240, "t_end": 300.0, "preset": "sd4", "E0": 0.25},
-                              "Stokes theory, SPEC V4"))
+                              "Stokes flow around the drop"))
     rows.append(Tolerance("circulation", an.circulation_direction(S, R),
                           "equals", None, general=True))
     return rows

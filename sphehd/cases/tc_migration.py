@@ -85,7 +85,7 @@ DROP = Fluid(rho=250.0, mu=0.012, k=1.2e-6, cp=5e-5)
 TOLERANCES = [
     Tolerance("U_plateau", 0.145, "interval", (0.135, 0.155),
               {"resolution": 96, "t_end": 0.12},
-              "references 0.140-0.150 in this box, SPEC V7"),
+              "Basilisk 0.146-0.149 and Ma 2013 0.140-0.142 in this box"),
     Tolerance("direction", "toward_hot", "equals", None, {"t_end": 0.03}),
     Tolerance("net_force_resting", 0.0, "max", 0.005, {"resolution": 96},
               "at the resolution of the plateau's bound"),
