@@ -40,7 +40,8 @@ from . import __version__
 from . import data
 from .cases import get_case
 from .output import atomic_write_bytes
-from .runner import run_case
+from .params import resolve
+from .runner import case_tolerances, run_case
 
 PERTURBATION = 1e-9          # of dx, for the regression noise
 NOISE_FACTOR = 1.5           # a regression margin is at most 1.5x its measured noise
@@ -269,6 +270,11 @@ def execute(run, folder, resume=False, setup=None, write=True):
     if resume:
         done = _complete(folder, run)
         if done is not None:
+            # judged again against today's tolerance tables
+            mod = get_case(run.case)
+            params = resolve(mod.Params, done["params"])
+            done["tolerances"] = [tol.check(done["metrics"].get(tol.metric), params)
+                                  for tol in case_tolerances(mod, params)]
             series = {}
             csv = Path(folder) / "series.csv"
             if csv.is_file():
