@@ -272,7 +272,7 @@ def execute(run, folder, resume=False, setup=None, write=True):
         if done is not None:
             # judged again against today's tolerance tables
             mod = get_case(run.case)
-            params = resolve(mod.Params, done["params"])
+            params = resolve(mod.Params, run.params)
             done["tolerances"] = [tol.check(done["metrics"].get(tol.metric), params)
                                   for tol in case_tolerances(mod, params)]
             series = {}
