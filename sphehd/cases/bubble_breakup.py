@@ -1,4 +1,4 @@
-"""Bubble break-up at density ratio 1000 (thesis / Comput. Math. Appl. 5.2; SPEC V2).
+"""Bubble break-up at density ratio 1000 (thesis / Comput. Math. Appl. 5.2).
 
 Setup: box 6r x 10r with r = 1, bubble of radius r at (3r, 2r), no-slip on all walls,
 g = 1, rho_b = 1000, mu_b = 2.828, rho_d = 1, mu_d = 0.2828, gamma = 20, i.e. Re = 1000

@@ -1,4 +1,4 @@
-"""Plane Couette flow, periodic in x, top wall moving (SPEC 10).
+"""Plane Couette flow, periodic in x, top wall moving.
 
 Setup: no-slip plates at y = 0 (at rest) and y = d (speed U), fluid at rest at t = 0;
 d = 1e-3 m, rho = 1000, nu = 1e-6 m^2/s, U = 2.5e-5 m/s, t_end = 1 s (one viscous time).

@@ -1,5 +1,5 @@
-"""Leaky-dielectric drop in Couette flow with a field across the walls (SPEC V5;
-Comput. Math. Appl. 2019 5.4).
+"""Leaky-dielectric drop in Couette flow with a field across the walls (Comput. Math. Appl.
+2019 5.4).
 
 Setup: box 16 r x 4 r (r = 0.01 m), periodic in x, walls at y = 0 and 4 r moving at
 -U0/2 and +U0/2 (U0 = 0.02 m/s), rho = 1000, mu = 0.2 in both phases, gamma = 0.02 N/m,

@@ -1,4 +1,4 @@
-"""Circular inclusion in a uniform field, no flow (SPEC 10).
+"""Circular inclusion in a uniform field, no flow.
 
 Setup: square box of side L = 16 a (``L_over_a``), inclusion of radius a at the centre with
 conductivity ratio ``R_ratio`` = cond_in/cond_out (cond_out = 1), electrodes on the bottom

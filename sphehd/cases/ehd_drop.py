@@ -1,4 +1,4 @@
-"""Leaky-dielectric drop in a uniform field (SPEC V3-V4; Comput. Math. Appl. 2019 5.3,
+"""Leaky-dielectric drop in a uniform field (Comput. Math. Appl. 2019 5.3,
 Energies 2022 Tables 3-4).
 
 Setup: drop of radius ``R_drop`` = 0.5 at the centre of a square box of side L = 8 R

@@ -1,4 +1,4 @@
-"""Two dielectric layers in series between electrodes, no flow (SPEC 10).
+"""Two dielectric layers in series between electrodes, no flow.
 
 Setup: unit box, layer 1 (y < 0.5: cond 1, eps 1) under layer 2 (y > 0.5: cond 4,
 eps 2), electrodes on the bottom (phi = 0) and top (phi = V = 1 V) walls, insulating

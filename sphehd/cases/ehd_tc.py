@@ -1,4 +1,4 @@
-"""Coupled EHD-thermocapillary drop (SPEC V8; Energies 2022 Table 5, Fig. 9).
+"""Coupled EHD-thermocapillary drop (Energies 2022 Table 5, Fig. 9).
 
 Setup: square box L = 0.04 m, drop R = 0.005 m at the centre; rho_d 250, mu_d 0.12,
 rho_b 500, mu_b 0.24; k and cp of V7 (the thesis does not state them); gamma =

@@ -1,4 +1,4 @@
-"""Hydrostatic column in a closed box (SPEC 10).
+"""Hydrostatic column in a closed box.
 
 Setup: 1 m x 1 m box of water at rest, rho = 1000, mu = 10 Pa s, g = 9.81 m/s^2 downwards,
 no-slip walls, pressure Dirichlet p = 0 on the top wall and Neumann (projection-consistent,

@@ -1,4 +1,4 @@
-"""Rising bubble, Hysing et al. (2009) test cases 1 and 2 (SPEC V2).
+"""Rising bubble, Hysing et al. (2009) test cases 1 and 2.
 
 Setup: box [0, 1] x [0, 2], bubble of radius 0.25 at (0.5, 0.5), g = 0.98 downwards,
 no-slip top and bottom, free-slip sides, pressure all-Neumann with the mean removed;

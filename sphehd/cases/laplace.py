@@ -1,4 +1,4 @@
-"""Young-Laplace: a static circular drop (SPEC V1).
+"""Young-Laplace: a static circular drop.
 
 Setup: drop of radius R = 0.01 m at the centre of a square box of side L = 4R,
 rho = 1000 and mu = 0.1 in both phases, gamma = 0.01 N/m (dp = gamma/R = 1 Pa), no-slip

@@ -1,4 +1,4 @@
-"""Lid-driven cavity at Re = 100 (Ghia, Ghia & Shin 1982; SPEC 10).
+"""Lid-driven cavity at Re = 100 (Ghia, Ghia & Shin 1982).
 
 Setup: unit square, lid (top wall) moving at U = 1 m/s, other walls at rest, all no-slip;
 nu = 0.01 m^2/s (Re = U L / nu = 100), rho = 1000; pressure all-Neumann with the mean

@@ -1,4 +1,4 @@
-"""Static Marangoni force across a flat interface (SPEC V6; Energies 2022 Table 2).
+"""Static Marangoni force across a flat interface (Energies 2022 Table 2).
 
 Setup: square of side L = 5.76 mm split by a vertical interface at x = L/2 between a
 layer of rho 250 (left, phase 1) and one of rho 500 (right), temperature linear in y from

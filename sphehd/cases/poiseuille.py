@@ -1,4 +1,4 @@
-"""Body-force driven plane Poiseuille flow, periodic in x (Morris, Fox & Zhu 1997; SPEC 10).
+"""Body-force driven plane Poiseuille flow, periodic in x (Morris, Fox & Zhu 1997).
 
 Setup: no-slip plates at y = 0 and y = d, body force g_x, fluid at rest at t = 0;
 d = 1e-3 m, rho = 1000, nu = 1e-6 m^2/s, g_x = 2e-4 m/s^2 (u_max = 2.5e-5 m/s, Re = 0.025),

@@ -1,4 +1,4 @@
-"""Taylor-Green vortex in the periodic unit box (SPEC 10).
+"""Taylor-Green vortex in the periodic unit box.
 
 Setup: u = -U cos(2 pi x) sin(2 pi y) F(t), v = U sin(2 pi x) cos(2 pi y) F(t),
 p = -rho U^2/4 (cos 4 pi x + cos 4 pi y) F^2, F = exp(-8 pi^2 nu t); U = 1, L = 1,

@@ -1,4 +1,4 @@
-"""Thermocapillary migration of a drop (SPEC V7; Ma & Bothe 2011 setup; Energies 2022 Fig. 4).
+"""Thermocapillary migration of a drop (Ma & Bothe 2011 setup; Energies 2022 Fig. 4).
 
 Setup: box [-B a/2, B a/2]^2 with B = ``box_over_a`` (4), a = 1.44 mm, drop of radius a at
 the centre; bulk rho 500, mu 0.024, k 2.4e-6, cp 1e-4; drop rho 250, mu 0.012, k 1.2e-6,
