@@ -305,7 +305,7 @@ def run_validation(out, tier="quick", cases=None, resume=None, record=RECORD, fi
         if cases and run.case not in cases and run.name not in cases:
             continue
         res, series, wall, resumed = execute(run, out / run.name, resume=resume)
-        doc = (get_case(run.case).__doc__ or "").strip().splitlines()[0]
+        doc = " ".join((get_case(run.case).__doc__ or "").strip().split("\n\n")[0].split())
         checks = list(res["tolerances"]) + regression_checks(run, res["metrics"],
                                                               rec.get(run.name))
         rows.append({"name": run.name, "case": run.case, "setup": doc, "params": run.params,
