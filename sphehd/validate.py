@@ -437,7 +437,10 @@ def _study(study, rows, folder):
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
         fig, ax = plt.subplots(figsize=(4, 3))
+        from matplotlib.ticker import NullFormatter
         ax.loglog([p[0] for p in pts], [p[2] for p in pts], "o-")
+        ax.xaxis.set_minor_formatter(NullFormatter())
+        ax.set_xticks([p[0] for p in pts], [f"1/{round(1 / p[0])}" for p in pts])
         ax.set_xlabel("dx / reference length")
         ax.set_ylabel(f"|{study.metric} / ref - 1|")
         ax.set_title(study.name + (f" (order {order:.2f})" if order is not None else ""),
