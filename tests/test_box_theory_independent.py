@@ -380,7 +380,7 @@ def converged_agreement(name, values, ref, nq, rows=None):
     return None
 
 
-def _check(name, values, ref, nq):
+def check_convergence(name, values, ref, nq):
     rows = []
     msg = converged_agreement(name, values, ref, nq, rows)
     print(rows[0])
@@ -403,9 +403,9 @@ def test_electric_traction_and_centre_field(S, R):
     ref = bt.drop_in_box_linear(S, R, 1.0, 2 * h)
     ns, A, beta, _ = bt._potential(R, h, 24, 200)
     runs = [electric(nq, h, S, R) for nq in NQ_POTENTIAL]
-    _check(f"f_n2 S={S} R={R}", [r["f_n2"] for r in runs], ref["f_n2"], NQ_POTENTIAL)
-    _check(f"f_t2 S={S} R={R}", [r["f_t2"] for r in runs], ref["f_t2"], NQ_POTENTIAL)
-    _check(f"E_centre R={R}", [r["E_centre"] for r in runs], -A[0] * (1 + beta) / h,
+    check_convergence(f"f_n2 S={S} R={R}", [r["f_n2"] for r in runs], ref["f_n2"], NQ_POTENTIAL)
+    check_convergence(f"f_t2 S={S} R={R}", [r["f_t2"] for r in runs], ref["f_t2"], NQ_POTENTIAL)
+    check_convergence(f"E_centre R={R}", [r["E_centre"] for r in runs], -A[0] * (1 + beta) / h,
            NQ_POTENTIAL)
 
 
@@ -415,7 +415,7 @@ def test_imposed_traction_circulation(M):
     unbounded value 1 / (4 (1 + M))."""
     vals = [stokes(nq, 4.0, M).solve(np.sin(2 * mesh(nq, 4.0).thq))["u_theta_2"]
             * 4 * (1 + M) for nq in NQ_STOKES]
-    _check(f"imposed circulation M={M}", vals, bt.imposed_traction_circulation(M, 8.0),
+    check_convergence(f"imposed circulation M={M}", vals, bt.imposed_traction_circulation(M, 8.0),
            NQ_STOKES)
 
 
@@ -433,9 +433,9 @@ def test_deformation_and_circulation(S, R, M, L):
         u2.append(out["u_theta_2"])
         u45.append(out["u_theta_45"])
     tag = f"S={S} R={R} M={M} L={L}"
-    _check("D " + tag, D, ref["D_moments"], NQ_STOKES)
-    _check("u_theta_2 " + tag, u2, ref["u_theta_2"], NQ_STOKES)
-    _check("u_theta_45 " + tag, u45, ref["u_theta_45"], NQ_STOKES)
+    check_convergence("D " + tag, D, ref["D_moments"], NQ_STOKES)
+    check_convergence("u_theta_2 " + tag, u2, ref["u_theta_2"], NQ_STOKES)
+    check_convergence("u_theta_45 " + tag, u45, ref["u_theta_45"], NQ_STOKES)
     if L == 8.0 and (S, R, M) in ((0.5, 0.05, 1.0), (0.5, 2.0, 1.0)):
         # the box factors the presets quote: 0.764 (SD4) and 0.990 (SD1) of D_2D
         factor = 0.764 if R < 1 else 0.990
