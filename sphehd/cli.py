@@ -267,9 +267,13 @@ def main(argv=None):
             out = args.out or f"runs/validate-{tier_name}"
             if args.record_regression:
                 # two perturbed runs per metric for the CI tier, one for the longer tiers
-                va_mod.record_regression(tier_name, out, cases=cases,
-                                         seeds=(1, 2) if tier_name == "quick" else (1,))
-                return 0
+                _, failed = va_mod.record_regression(
+                    tier_name, out, cases=cases,
+                    seeds=(1, 2, 3, 4) if tier_name == "quick" else (1,))
+                if failed:
+                    print(f"validate: runs failed, not recorded: {', '.join(failed)}",
+                          file=sys.stderr)
+                return 1 if failed else 0
             resume = True if args.resume else (False if args.no_resume else None)
             rows, _ = va_mod.run_validation(out, tier=tier_name, cases=cases, resume=resume)
             counts, bad = va_mod.verdicts(rows)
@@ -281,6 +285,9 @@ def main(argv=None):
     except ConfigError as e:
         print(f"sphehd: error: {e}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt as e:
+        print(f"sphehd: interrupted: {e}", file=sys.stderr)
+        return 130
     return 0
 
 

@@ -16,7 +16,16 @@ class OutputError(OSError):
 
 
 def _umask() -> int:
-    mask = os.umask(0)
+    """The process's umask, read from /proc where Linux gives it (setting it to read it
+    would change it for every thread for a moment)."""
+    try:
+        with open("/proc/self/status") as f:
+            for line in f:
+                if line.startswith("Umask:"):
+                    return int(line.split()[1], 8)
+    except OSError:
+        pass
+    mask = os.umask(0o022)
     os.umask(mask)
     return mask
 

@@ -63,7 +63,7 @@ def _convert(name, value, default, kind=None):
     if default is None:
         if value is None or (isinstance(value, str) and value.strip().lower() in UNSET):
             return None
-        return _convert(name, value, kind(0))
+        return _convert(name, value, kind())
     kind = type(default)
     try:
         if kind is bool:

@@ -16,6 +16,7 @@ import json
 import logging
 import os
 import platform
+import subprocess
 import sys
 import time
 from pathlib import Path
@@ -131,10 +132,29 @@ def run_case(case, overrides=None, out=None, overwrite=False, quiet=False, write
     return _finish(mod, case, sim, params, numerics, outdir, meta, t0, quiet, write)
 
 
+def git_commit() -> str:
+    """The commit of the package's checkout (``+dirty`` with uncommitted changes to it;
+    the regression record ``sphehd/data/regression.json`` does not count), or
+    ``"unknown"`` outside a git checkout."""
+    root = Path(__file__).resolve().parents[1]
+    try:
+        head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=root,
+                              capture_output=True, text=True, timeout=10)
+        if head.returncode != 0:
+            return "unknown"
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no", "--",
+                                ".", ":!sphehd/data/regression.json"],
+                               cwd=root, capture_output=True, text=True,
+                               timeout=10).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+    return (head.stdout.strip() or "unknown") + ("+dirty" if dirty else "")
+
+
 def provenance() -> dict:
     """Version, command, machine and threads of this process (``run.json``)."""
     import numba
-    return {"version": __version__, "command": " ".join(sys.argv),
+    return {"version": __version__, "commit": git_commit(), "command": " ".join(sys.argv),
             "python": platform.python_version(), "platform": platform.platform(),
             "machine": platform.machine(), "cpu_count": os.cpu_count(),
             "numba": numba.__version__, "threads": numba.get_num_threads(),
@@ -328,6 +348,7 @@ def _finish(mod, case, sim, params, numerics, outdir, meta, t0, quiet, write):
         "dx": model.dx, "out": str(outdir) if outdir else None,
         "numerics_overrides": getattr(mod, "numerics_overrides", lambda p: {})(params),
         "command": " ".join(sys.argv), "interrupted": interrupted,
+        "commit": git_commit(),
     }
     if write:
         write_series_csv(outdir / "series.csv", sim.series)

@@ -29,7 +29,6 @@ import base64
 import datetime
 import html
 import json
-import subprocess
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -41,7 +40,7 @@ from . import data
 from .cases import get_case
 from .output import atomic_write_bytes
 from .params import resolve
-from .runner import case_tolerances, run_case
+from .runner import case_tolerances, git_commit, run_case
 
 PERTURBATION = 1e-9          # of dx, for the regression noise
 NOISE_FACTOR = 1.5           # a regression margin is at most 1.5x its measured noise
@@ -194,22 +193,6 @@ def _reference_curve(run):
     return None
 
 
-def git_commit() -> str:
-    """The commit of the working tree (``+dirty`` with uncommitted changes)."""
-    root = Path(__file__).resolve().parents[1]
-    try:
-        head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=root,
-                              capture_output=True, text=True, timeout=10).stdout.strip()
-        # the regression record itself does not make the code dirty
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no", "--",
-                                ".", f":!{RECORD.relative_to(root)}"],
-                               cwd=root, capture_output=True, text=True,
-                               timeout=10).stdout.strip()
-    except (OSError, subprocess.SubprocessError):
-        return "unknown"
-    return (head or "unknown") + ("+dirty" if dirty else "")
-
-
 def read_record(path=RECORD) -> dict:
     p = Path(path)
     return json.loads(p.read_text()) if p.is_file() else {}
@@ -229,26 +212,32 @@ def _number(v):
     return isinstance(v, (int, float)) and not isinstance(v, bool) and np.isfinite(v)
 
 
-def regression_checks(run, metrics, entry):
-    """The regression checks of ``run`` against its record ``entry`` (None: no record)."""
+def regression_checks(run, metrics, entry, run_commit=None):
+    """The regression checks of ``run`` against its record ``entry``. A metric without a
+    recorded value (or recorded for other parameters) fails; a kept run that is the
+    recorded run itself (``run_commit`` is the record's commit) is not judged."""
     rows = []
-    if entry is None:
-        return rows
     for m in run.regress:
-        rec = entry["metrics"].get(m)
-        if rec is None:
-            continue
+        rec = (entry or {}).get("metrics", {}).get(m)
         val = metrics.get(m)
+        row = {"metric": m, "value": val, "check": "regression", "bound": None,
+               "reference": None, "noise": None, "commit": None, "why": ""}
+        if rec is None or entry.get("params") != run.params:
+            rows.append({**row, "verdict": "FAIL", "at": "no record",
+                         "why": "no value recorded for these parameters (run "
+                                "sphehd validate --record-regression)"})
+            continue
         if isinstance(rec["value"], str) or not _number(rec["value"]):
-            ok = val == rec["value"]
-            band = 0.0
+            ok, band = val == rec["value"], 0.0
         else:
             band = NOISE_FACTOR * rec["noise"]
             ok = _number(val) and abs(val - rec["value"]) <= band
-        rows.append({"metric": m, "value": val, "reference": rec["value"], "bound": band,
-                     "noise": rec["noise"], "commit": entry["commit"], "check": "regression",
-                     "verdict": "PASS" if ok else "FAIL",
-                     "at": f"{entry['commit']}, noise {rec['noise']:.3g}"})
+        row.update(reference=rec["value"], bound=band, noise=rec["noise"],
+                   commit=entry["commit"], at=f"{entry['commit']}, noise {rec['noise']:.3g}",
+                   verdict="PASS" if ok else "FAIL")
+        if run_commit is not None and run_commit == entry["commit"]:
+            row.update(verdict="NOT JUDGED", why="the kept run is the recorded run")
+        rows.append(row)
     return rows
 
 
@@ -285,6 +274,8 @@ def execute(run, folder, resume=False, setup=None, write=True):
     t0 = time.perf_counter()
     res = run_case(run.case, run.params, out=folder if write else None, overwrite=True,
                    quiet=True, setup=setup, write=write, snapshot_dt=0.0 if write else None)
+    if res.get("interrupted"):
+        raise KeyboardInterrupt(f"{run.name}: {res['reason']}")
     sim = res.pop("_sim")
     return res, {k: np.asarray(v) for k, v in sim.series.items()}, \
         time.perf_counter() - t0, False
@@ -306,15 +297,15 @@ def run_validation(out, tier="quick", cases=None, resume=None, record=RECORD, fi
             continue
         res, series, wall, resumed = execute(run, out / run.name, resume=resume)
         doc = " ".join((get_case(run.case).__doc__ or "").strip().split("\n\n")[0].split())
-        checks = list(res["tolerances"]) + regression_checks(run, res["metrics"],
-                                                              rec.get(run.name))
+        checks = list(res["tolerances"]) + regression_checks(
+            run, res["metrics"], rec.get(run.name), res.get("commit") if resumed else None)
         rows.append({"name": run.name, "case": run.case, "setup": doc, "params": run.params,
                      "status": res["status"], "reason": res["reason"], "checks": checks,
                      "metrics": res["metrics"], "wall_s": wall, "resumed": resumed,
                      "n": res["n_particles"], "steps": res["steps"],
                      "figure": (_series_figure(run, series, out / "figures")
                                 if figures and run.series else None),
-                     "regression_recorded": run.name in rec or not run.regress})
+                     "commit": res.get("commit", "unknown")})
     studies = [_study(s, rows, out / "figures" if figures else None)
                for s in STUDIES[tier] if all(any(r["name"] == n for r in rows) for n in s.runs)]
     write_report(out, tier, rows, studies)
@@ -340,6 +331,7 @@ def record_regression(tier, out, cases=None, seeds=(1, 2), record=RECORD):
     data = read_record(record)
     entries = data.get(tier, {})
     commit = git_commit()
+    failed = []
     for run in TIERS[tier]:
         if cases and run.case not in cases and run.name not in cases:
             continue
@@ -350,6 +342,11 @@ def record_regression(tier, out, cases=None, seeds=(1, 2), record=RECORD):
         for s in seeds:
             res, _, _, _ = execute(run, None, setup=perturber(s), write=False)
             vals.append(res["metrics"])
+        if base["status"] != "ok" or any(not v for v in vals):
+            failed.append(run.name)
+            print(f"record {tier}/{run.name}: a run failed; the record keeps its entry",
+                  flush=True)
+            continue
         metrics = {}
         for m in run.regress:
             v0 = base["metrics"].get(m)
@@ -370,10 +367,11 @@ def record_regression(tier, out, cases=None, seeds=(1, 2), record=RECORD):
             f"{k} {v['value']!r} (noise {v['noise']:.2g})" for k, v in metrics.items()),
             flush=True)
     data[tier] = entries
-    data["perturbation"] = {"amplitude_dx": PERTURBATION, "seeds": list(seeds),
-                            "noise_factor": NOISE_FACTOR}
-    Path(record).write_text(json.dumps(data, indent=1, sort_keys=True) + "\n")
-    return entries
+    data.pop("perturbation", None)
+    data.setdefault("perturbations", {})[tier] = {
+        "amplitude_dx": PERTURBATION, "seeds": list(seeds), "noise_factor": NOISE_FACTOR}
+    atomic_write_bytes(record, (json.dumps(data, indent=1, sort_keys=True) + "\n").encode())
+    return entries, failed
 
 
 # ---------------------------------------------------------------- figures and report
@@ -469,7 +467,7 @@ def _bound_text(c):
             "max": f"<= {_fmt(b)}", "interval": f"in {_fmt(b)}"}.get(kind, "equal")
 
 
-def _img(path, base):
+def _img(path):
     return base64.b64encode(Path(path).read_bytes()).decode() if path else None
 
 
@@ -540,10 +538,10 @@ def write_report(out, tier, rows, studies):
     for s in studies:
         if s["figure"]:
             h.append(f"<h3>{html.escape(s['name'])}</h3>"
-                     f"<img src='data:image/png;base64,{_img(s['figure'], out)}'/>")
+                     f"<img src='data:image/png;base64,{_img(s['figure'])}'/>")
     for r in rows:
         if r["figure"]:
             h.append(f"<h3>{html.escape(r['name'])}</h3><p>{html.escape(r['setup'])}</p>"
-                     f"<img src='data:image/png;base64,{_img(r['figure'], out)}'/>")
+                     f"<img src='data:image/png;base64,{_img(r['figure'])}'/>")
     h.append("</body></html>")
     atomic_write_bytes(out / "report.html", "\n".join(h).encode())

@@ -147,6 +147,13 @@ def test_validate_regression_check_fails_on_drift(tmp_path):
                              figures=False)
     failed = [c for c in rows[0]["checks"] if c["verdict"] == "FAIL"]
     assert [c["check"] for c in failed] == ["regression"]
+    # a regression metric without a recorded value fails too
+    del moved["quick"]["poiseuille"]
+    path.write_text(json.dumps(moved))
+    rows, _ = run_validation(tmp_path / "c", "quick", cases=["poiseuille"], record=path,
+                             figures=False)
+    failed = [c for c in rows[0]["checks"] if c["verdict"] == "FAIL"]
+    assert [c["at"] for c in failed] == ["no record"]
 
 
 def test_tolerance_is_judged_only_where_it_is_stated():

@@ -182,3 +182,6 @@ def test_unset_material_values_fall_back_to_the_preset_and_zero_is_honoured():
     assert ehd_drop.materials(perfect)[1:4:2] == (0.0, 0.0)
     with pytest.raises(ConfigError, match="'eps_b'"):
         resolve(mod.Params, {"eps_b": 0})
+    # no circulation direction is judged where theory gives none (R = S)
+    assert "circulation" not in [t.metric for t in ehd_drop.tolerances(perfect)]
+    assert "circulation" in [t.metric for t in ehd_drop.tolerances(p)]

@@ -264,8 +264,11 @@ def tolerances(p: Params):
                               "relative", 0.15,
                               {"resolution": 240, "t_end": 300.0, "preset": "sd4", "E0": 0.25},
                               "Stokes flow around the drop"))
-    rows.append(Tolerance("circulation", an.circulation_direction(S, R),
-                          "equals", None, general=True))
+    if p.mode == "leaky" and p.E0 > 0 and abs(R - S) > 1e-3 * max(R, S):
+        # the sign of R - S sets the direction; at R = S (a perfect dielectric, or no
+        # field) there is no circulation to judge
+        rows.append(Tolerance("circulation", an.circulation_direction(S, R),
+                              "equals", None, general=True))
     return rows
 
 
