@@ -38,7 +38,7 @@ import numpy as np
 from . import __version__
 from . import data
 from .cases import get_case
-from .output import atomic_write_bytes
+from .output import atomic_write_bytes, read_series_csv
 from .params import resolve
 from .runner import case_tolerances, git_commit, run_case
 
@@ -264,12 +264,8 @@ def execute(run, folder, resume=False, setup=None, write=True):
             params = resolve(mod.Params, run.params)
             done["tolerances"] = [tol.check(done["metrics"].get(tol.metric), params)
                                   for tol in case_tolerances(mod, params)]
-            series = {}
             csv = Path(folder) / "series.csv"
-            if csv.is_file():
-                arr = np.genfromtxt(csv, delimiter=",", names=True)
-                if arr.dtype.names:
-                    series = {k: np.atleast_1d(arr[k]) for k in arr.dtype.names}
+            series = read_series_csv(csv) if csv.is_file() else {}
             return done, series, done.get("wall_s", 0.0), True
     t0 = time.perf_counter()
     res = run_case(run.case, run.params, out=folder if write else None, overwrite=True,
