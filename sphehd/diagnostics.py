@@ -281,7 +281,7 @@ def first_row_gaps(x, phase, dx, axis=1, half_width=10.0, side=1):
 
 def deformation_interface(model, axis=1, modes=4, pair_max=INTERFACE_PAIR_MAX):
     """D = (A - B)/(A + B) of the phase boundary: a Fourier series r(theta) about the
-    drop's centroid (:func:`sphehd.physics.ghost_fluid.star_curve`, ``modes`` terms)
+    drop's centroid (:func:`star_curve`, ``modes`` terms)
     fitted to :func:`interface_points`; A and B its diameters along
     ``axis`` and across it. A diagnostic of the interface gap, not a better
     D: the C = 0.5 contour and the second moments read the rows behind the first ones
@@ -296,7 +296,6 @@ def deformation_interface(model, axis=1, modes=4, pair_max=INTERFACE_PAIR_MAX):
     pts = interface_points(m.x, m.phase, model.dx, pair_max=pair_max)
     if len(pts) < 4 * modes + 2:
         return np.nan
-    from .physics.ghost_fluid import star_curve
     along = np.pi / 2 if axis == 1 else 0.0
     r = star_curve(pts - centroid(model), modes)(along + np.arange(4) * np.pi / 2)[0]
     A, B = r[0] + r[2], r[1] + r[3]
@@ -332,3 +331,24 @@ def count_fragments(model, min_particles=5):
     ncomp, labels = connected_components(G, directed=False)
     sizes = np.bincount(labels)
     return int(np.sum(sizes >= min_particles))
+
+
+def star_curve(pts, modes):
+    """Least-squares Fourier series r(theta) = a_0 + sum_{m <= modes} (a_m cos m theta +
+    b_m sin m theta) through the points ``pts`` (relative to the centre); returns
+    ``curve(t) -> (r, dr/dtheta, d2r/dtheta2)`` for an array of angles ``t``."""
+    th = np.arctan2(pts[:, 1], pts[:, 0])
+    rho = np.linalg.norm(pts, axis=1)
+    m = np.arange(1, int(modes) + 1)
+    basis = np.hstack([np.ones((len(th), 1)), np.cos(np.outer(th, m)), np.sin(np.outer(th, m))])
+    coef, *_ = np.linalg.lstsq(basis, rho, rcond=None)
+    a0, ac, bs = coef[0], coef[1:len(m) + 1], coef[len(m) + 1:]
+
+    def curve(t):
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        c, s = np.cos(np.outer(t, m)), np.sin(np.outer(t, m))
+        r = a0 + c @ ac + s @ bs
+        r1 = -s @ (m * ac) + c @ (m * bs)
+        r2 = -c @ (m * m * ac) - s @ (m * m * bs)
+        return r, r1, r2
+    return curve

@@ -32,11 +32,13 @@ per-row ``np.zeros(dim)``).
 from __future__ import annotations
 
 import numpy as np
+import scipy.sparse as sp
 from numba import njit, prange, types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
 from .kernels import kernel_consts, w_of_q
+from .linalg import csr_from_arrays
 
 
 def _stack_codegen(dtype, shape):
@@ -592,11 +594,8 @@ def backward_euler_system(nl, vol_all, a_all, src_all, ghost_sign, ghost_offset,
     so A = K + diag(d), d = diag / s, is SPD and the caller's right-hand side is
     ``d * f_old - extra``. (Measured on V8 at 40, D at t = 1 s with the implicit viscous
     step at the explicit run's dt: 0.0126 with one median factor for all rows, 0.0131
-    with the row factors, 0.0141 explicit; the rest is backward Euler's lag. Session 7.)
+    with the row factors, 0.0141 explicit; the rest is backward Euler's lag.)
     Used by the implicit heat and viscous steps."""
-    import scipy.sparse as sp
-
-    from .linalg import csr_from_arrays
     n = nl.n
     sign_all = np.concatenate([np.ones(n), ghost_sign])
     off_all = np.concatenate([np.zeros(n), ghost_offset])

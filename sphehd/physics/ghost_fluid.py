@@ -50,6 +50,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from ..diagnostics import star_curve
+
 
 @njit(cache=True)
 def _fit_row(ptr, col, x, phase, l, side, n, h, y, nrm_y, cols_out, vals_out, start, coef):
@@ -173,27 +175,6 @@ def correction_matrix(nl, x, vol_all, phase, kcoef, psi, nrm, kappa, side, h):
         raise ValueError(f"ghost-fluid potential: particle {i} at {x[i].tolist()} has "
                          "fewer than 5 neighbours of the enclosed phase for its fit")
     return sp.csr_matrix((vals[:e], (rows[:e], cols[:e])), shape=(n, n))
-
-
-def star_curve(pts, modes):
-    """Least-squares Fourier series r(theta) = a_0 + sum_{m <= modes} (a_m cos m theta +
-    b_m sin m theta) through the points ``pts`` (relative to the centre); returns
-    ``curve(t) -> (r, dr/dtheta, d2r/dtheta2)`` for an array of angles ``t``."""
-    th = np.arctan2(pts[:, 1], pts[:, 0])
-    rho = np.linalg.norm(pts, axis=1)
-    m = np.arange(1, int(modes) + 1)
-    basis = np.hstack([np.ones((len(th), 1)), np.cos(np.outer(th, m)), np.sin(np.outer(th, m))])
-    coef, *_ = np.linalg.lstsq(basis, rho, rcond=None)
-    a0, ac, bs = coef[0], coef[1:len(m) + 1], coef[len(m) + 1:]
-
-    def curve(t):
-        t = np.atleast_1d(np.asarray(t, dtype=float))
-        c, s = np.cos(np.outer(t, m)), np.sin(np.outer(t, m))
-        r = a0 + c @ ac + s @ bs
-        r1 = -s @ (m * ac) + c @ (m * bs)
-        r2 = -c @ (m * m * ac) - s @ (m * m * bs)
-        return r, r1, r2
-    return curve
 
 
 def star_levelset(x, phase, nl, dx, side=1, modes=None, pair_max=1.2):

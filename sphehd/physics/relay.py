@@ -17,7 +17,7 @@ needs (both measured).
 What: the remeshing of remeshed SPH (Chaniotis, Poulikakos & Koumoutsakos 2002, J. Comput.
 Phys. 182), only in a band of ``width`` rows each side of the interface and on rows
 parallel to it. The boundary is the Fourier curve r(theta) about the region's centroid
-(:func:`sphehd.physics.ghost_fluid.star_curve`) through the midpoints of the first-row
+(:func:`sphehd.diagnostics.star_curve`) through the midpoints of the first-row
 pairs (:func:`sphehd.diagnostics.interface_points`); as many of each phase's particles
 nearest to it as ``width`` rows spaced dx hold move onto those rows, at (k + 1/2) dx from
 the curve along its normal, spaced evenly by arc length (each particle keeps its phase,
@@ -65,9 +65,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..diagnostics import interface_points, shepard_points
+from ..diagnostics import interface_points, shepard_points, star_curve
 from .base import Term
-from .ghost_fluid import star_curve
 from .shifting import fickian_relax
 
 #: samples of the boundary curve per row when placing particles by arc length
