@@ -288,9 +288,7 @@ def run_validation(out, tier="quick", cases=None, resume=None, record=RECORD, fi
     out.mkdir(parents=True, exist_ok=True)
     rec = read_record(record).get(tier, {})
     rows = []
-    for run in TIERS[tier]:
-        if cases and run.case not in cases and run.name not in cases:
-            continue
+    for run in selected(tier, cases):
         res, series, wall, resumed = execute(run, out / run.name, resume=resume)
         doc = " ".join((get_case(run.case).__doc__ or "").strip().split("\n\n")[0].split())
         checks = list(res["tolerances"]) + regression_checks(
@@ -306,6 +304,11 @@ def run_validation(out, tier="quick", cases=None, resume=None, record=RECORD, fi
                for s in STUDIES[tier] if all(any(r["name"] == n for r in rows) for n in s.runs)]
     write_report(out, tier, rows, studies)
     return rows, studies
+
+
+def selected(tier, cases=None):
+    """The runs of ``tier`` whose case or run name is in ``cases`` (all without it)."""
+    return [r for r in TIERS[tier] if not cases or r.case in cases or r.name in cases]
 
 
 def verdicts(rows):
@@ -328,17 +331,18 @@ def record_regression(tier, out, cases=None, seeds=(1, 2), record=RECORD):
     entries = data.get(tier, {})
     commit = git_commit()
     failed = []
-    for run in TIERS[tier]:
-        if cases and run.case not in cases and run.name not in cases:
-            continue
+    for run in selected(tier, cases):
         base, _, wall, _ = execute(run, out / run.name)
         if not run.regress:
             continue
         vals = [base["metrics"]]
-        for s in seeds:
-            res, _, _, _ = execute(run, None, setup=perturber(s), write=False)
-            vals.append(res["metrics"])
-        if base["status"] != "ok" or any(not v for v in vals):
+        if base["status"] == "ok":
+            for s in seeds:
+                res, _, _, _ = execute(run, None, setup=perturber(s), write=False)
+                vals.append(res["metrics"])
+        if base["status"] != "ok" or len(vals) != len(seeds) + 1 or \
+                not all(_number(v.get(m)) or isinstance(v.get(m), str)
+                        for v in vals for m in run.regress if m in base["metrics"]):
             failed.append(run.name)
             print(f"record {tier}/{run.name}: a run failed; the record keeps its entry",
                   flush=True)
