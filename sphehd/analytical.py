@@ -26,9 +26,19 @@ def D_2D(S, R, Ca_E):
 def D_taylor_3d(S, R, M, Ca_E):
     """Taylor's 3D small-deformation result (Taylor 1966; SPEC 9):
     D = (9/16) Ca_E Phi / (2 + R)^2, Phi = R^2 + 1 - 2 S + 3 (R - S)(2 + 3 M)/(5 (1 + M)).
-    A 3D theory; reported beside D_2D only."""
+    The form of Feng (1999) and Lac & Homsy (2007) in the ratios S = eps_d/eps_b and
+    R = cond_d/cond_b (SPEC 13); the reference of the 3D drop (``ehd_drop`` with
+    ``dim = 3``)."""
     phi = R**2 + 1.0 - 2.0 * S + 3.0 * (R - S) * (2.0 + 3.0 * M) / (5.0 * (1.0 + M))
     return 9.0 / 16.0 * Ca_E * phi / (2.0 + R) ** 2
+
+
+def surface_velocity_taylor_3d(eps_b, E0, a, mu_b, S, R, M):
+    """U_s of Taylor's (1966) surface velocity u_theta(a) = U_s sin 2 theta of a
+    spherical leaky-dielectric drop in an unbounded uniform field (creeping flow;
+    SPEC 13): U_s = -(9/10) (eps_b E0^2 a / mu_b) (R - S) / ((1 + M)(2 + R)^2), theta from
+    the field axis, positive toward the equator (R > S: from the equator to the poles)."""
+    return -0.9 * eps_b * E0**2 * a / mu_b * (R - S) / ((1.0 + M) * (2.0 + R) ** 2)
 
 
 def circulation_U(eps_b, E0, a, mu_b, S, R, M):

@@ -60,7 +60,10 @@ class VelocityBC:
 
 @dataclass(frozen=True)
 class Box:
-    """Axis-aligned box ``[lo, hi]`` whose sides are ``"wall"`` or ``"periodic"``.
+    """Axis-aligned box ``[lo, hi]`` whose sides are ``"wall"`` or ``"periodic"``; the
+    wall sides named in ``symmetry`` are symmetry planes (their ghosts are the mirror
+    images, as at any wall; the fields' conditions there are the caller's, and the
+    diagnostics of :mod:`sphehd.diagnostics` unfold the drop across them).
 
     An axis is periodic when both of its sides are. Example: a channel periodic in x,
     ``Box((0, 0), (1, 1), {"x-": "periodic", "x+": "periodic", "y-": "wall", "y+": "wall"})``.
@@ -68,6 +71,7 @@ class Box:
     lo: tuple
     hi: tuple
     sides: dict = field(default_factory=dict)
+    symmetry: tuple = ()     # wall sides that are symmetry planes (diagnostics unfold there)
 
     def __post_init__(self):
         dim = len(self.lo)
@@ -75,6 +79,9 @@ class Box:
         for s, kind in sides.items():
             if kind not in ("wall", "periodic"):
                 raise ValueError(f"box side {s!r}: kind {kind!r} not in ('wall', 'periodic')")
+        for s in self.symmetry:
+            if sides.get(s) != "wall":
+                raise ValueError(f"box symmetry side {s!r} must be a wall side")
         for d in range(dim):
             a, b = sides[AXES[d] + "-"], sides[AXES[d] + "+"]
             if (a == "periodic") != (b == "periodic"):
@@ -91,6 +98,11 @@ class Box:
 
     def periodic(self, d):
         return self.sides[AXES[d] + "-"] == "periodic"
+
+    def mirrors(self):
+        """The symmetry planes as (axis, value) pairs."""
+        return [(AXES.index(s[0]), float(self.lo[AXES.index(s[0])] if s[1] == "-" else
+                                         self.hi[AXES.index(s[0])])) for s in self.symmetry]
 
     def wall_sides(self):
         return [s for s, k in self.sides.items() if k == "wall"]

@@ -3,10 +3,10 @@
 Definitions:
 
 * Laplace jump: mean p over drop particles with r < R - 2h minus mean p over bulk
-  particles with r > R + 2h. Norms against the piecewise exact pressure (p_b + gamma/R
-  inside, p_b outside, p_b the measured bulk mean) over the particles with |r - R| >= 2h:
-  ``dp_l2`` = sqrt(mean((p - p_exact)^2)) / (gamma/R), ``dp_linf`` = max |p - p_exact| /
-  (gamma/R) (the thesis's norms over all particles are dominated by the interface band).
+  particles with r > R + 2h. Norms against the piecewise exact pressure (p_b + dp_0
+  inside, p_b outside, p_b the measured bulk mean, dp_0 = gamma/R in 2D and 2 gamma/R in
+  3D) over the particles with |r - R| >= 2h: ``dp_l2`` = sqrt(mean((p - p_exact)^2)) /
+  dp_0, ``dp_linf`` = max |p - p_exact| / dp_0 (the thesis's norms over all particles are dominated by the interface band).
 * Spurious currents: max |v| and the capillary number max|v| mu_b / gamma.
 * Drop area sum_i V_i over phase-1 particles, centroid and mean velocity volume-weighted.
 * Circularity (Hysing et al. 2009): perimeter of the circle of equal area over the
@@ -29,20 +29,61 @@ def drop_mask(model):
     return model.particles.phase == 1
 
 
+def unfold(x, mirrors, vectors=()):
+    """``x`` (n, dim) and its mirror images across each of the planes ``mirrors``
+    ((axis, value) pairs) and their combinations (2^k copies, ``x`` first); each array
+    of ``vectors`` is repeated with its mirrored components reversed. No mirrors: the
+    arrays themselves."""
+    if not mirrors:
+        return (x,) + tuple(vectors)
+    xs, vs = [x], [[v] for v in vectors]
+    for k in range(1, 1 << len(mirrors)):
+        y = x.copy()
+        ws = [v.copy() for v in vectors]
+        for b, (a, val) in enumerate(mirrors):
+            if k >> b & 1:
+                y[:, a] = 2.0 * val - y[:, a]
+                for w in ws:
+                    if w.ndim == 2:
+                        w[:, a] = -w[:, a]
+        xs.append(y)
+        for lst, w in zip(vs, ws):
+            lst.append(w)
+    return (np.concatenate(xs),) + tuple(np.concatenate(lst) for lst in vs)
+
+
+def _drop(model, with_v=False):
+    """Positions, volumes (and velocities) of the drop particles, unfolded across the
+    box's symmetry planes (:func:`unfold`), so that a drop on a half, quarter or octant
+    of its box measures as the whole drop."""
+    m = drop_mask(model)
+    p = model.particles
+    vec = (p.vol[m], p.v[m]) if with_v else (p.vol[m],)
+    return unfold(p.x[m], _mirrors(model), vec)
+
+
+def _mirrors(model):
+    box = getattr(model, "box", None)
+    return box.mirrors() if hasattr(box, "mirrors") else []
+
+
 def area(model):
-    return float(np.sum(model.particles.vol[drop_mask(model)]))
+    """The drop's area (2D) or volume (3D), sum_i V_i over its particles (the whole drop
+    when the box has symmetry planes)."""
+    return float(np.sum(_drop(model)[1]))
+
+
+volume = area
 
 
 def centroid(model):
-    m = drop_mask(model)
-    v = model.particles.vol[m]
-    return (model.particles.x[m] * v[:, None]).sum(axis=0) / v.sum()
+    x, v = _drop(model)
+    return (x * v[:, None]).sum(axis=0) / v.sum()
 
 
 def mean_velocity(model):
-    m = drop_mask(model)
-    v = model.particles.vol[m]
-    return (model.particles.v[m] * v[:, None]).sum(axis=0) / v.sum()
+    _, v, u = _drop(model, with_v=True)
+    return (u * v[:, None]).sum(axis=0) / v.sum()
 
 
 def max_speed(model):
@@ -68,7 +109,7 @@ def laplace_jump(model, center, R, gamma):
     outside = (r > R + 2 * h) & (p.phase == 0)
     pb = float(np.mean(p.p[outside]))
     dp = float(np.mean(p.p[inside])) - pb
-    ref = gamma / R
+    ref = (model.dim - 1) * gamma / R        # gamma/R in 2D, 2 gamma/R for a sphere
     sel = np.abs(r - R) >= 2 * h
     exact = np.where(r < R, pb + ref, pb)
     err = p.p[sel] - exact[sel]
@@ -204,6 +245,38 @@ def deformation_extent(model, axis=1, spacing=None):
     return float((A - B) / (A + B))
 
 
+def deformation_rays(model, center, axis=1, step=None):
+    """D = (A - B)/(A + B) from the radii at which the Shepard colour falls through 0.5
+    along rays from ``center``: A the mean over the two rays along ``axis``, B over the
+    rays along the other axes (2D and 3D; on a box with symmetry planes the particles
+    are unfolded across them, :func:`unfold`). The radii are linear interpolations
+    between samples ``step`` apart (default dx/20)."""
+    p = model.particles
+    center = np.asarray(center, float)
+    dim = p.x.shape[1]
+    lo, hi = drop_window(model)
+    reach = float(np.max(np.abs(np.concatenate([lo - center, hi - center]))))
+    near = np.all(np.abs(p.x - center) <= reach + 3 * model.h, axis=1)
+    x, c = unfold(p.x[near], _mirrors(model), ((p.phase[near] == 1).astype(float),))
+    step = step or model.dx / 20
+    t = np.arange(0.0, reach + step, step)
+    radii = np.full((dim, 2), np.nan)
+    for a in range(dim):
+        for k, sgn in enumerate((1.0, -1.0)):
+            e = np.zeros(dim)
+            e[a] = sgn
+            pts = center + t[:, None] * e
+            C = shepard_at(x, c, pts, model.h)
+            out = np.nonzero(C < 0.5)[0]
+            if out.size == 0 or out[0] == 0:
+                continue
+            j = out[0]
+            radii[a, k] = t[j - 1] + (C[j - 1] - 0.5) / (C[j - 1] - C[j]) * step
+    A = float(np.mean(radii[axis]))
+    B = float(np.mean(np.delete(radii, axis, axis=0)))
+    return (A - B) / (A + B)
+
+
 #: pairs of the first rows within this many dx of each other give the boundary points
 #: of :func:`interface_points`; a steady circulation opens the gap between the first rows
 #: at its outflow stagnation points (SD1 at 80, mu = 10, E0 = 1: 2.3 dx at the poles by
@@ -310,11 +383,18 @@ def deformation_interface(model, axis=1, modes=4, pair_max=INTERFACE_PAIR_MAX):
 def deformation_moments(model, axis=1):
     """Signed D from the second moments of the drop particles (equivalent ellipse):
     positive when the long axis lies along ``axis``; also returns the tilt angle [rad]."""
-    m = drop_mask(model)
-    v = model.particles.vol[m]
-    x = model.particles.x[m] - centroid(model)
+    x, v = _drop(model)
+    x = x - centroid(model)
     I = (x[:, :, None] * x[:, None, :] * v[:, None, None]).sum(axis=0) / v.sum()
     evals, evecs = np.linalg.eigh(I)
+    if x.shape[1] == 3:
+        # 3D: the equivalent ellipsoid's semi-axis along ``axis`` (L) against the mean of
+        # the two across it (B), D = (L - B)/(L + B); the tilt is that of the long axis
+        # from the field axis
+        k = int(np.argmax(np.abs(evecs[axis, :])))
+        L = np.sqrt(evals[k])
+        B = np.mean(np.sqrt(np.delete(evals, k)))
+        return float((L - B) / (L + B)), float(np.arccos(min(abs(evecs[axis, 2]), 1.0)))
     Lmax, Lmin = np.sqrt(evals[1]), np.sqrt(evals[0])
     D = (Lmax - Lmin) / (Lmax + Lmin)
     long_axis = evecs[:, 1]
@@ -326,8 +406,7 @@ def count_fragments(model, min_particles=5):
     """Connected regions of drop particles (neighbour graph within 1.5 dx) with at least
     ``min_particles`` particles."""
     from scipy.sparse.csgraph import connected_components
-    m = drop_mask(model)
-    x = model.particles.x[m]
+    x = unfold(model.particles.x[drop_mask(model)], _mirrors(model))[0]
     if x.shape[0] == 0:
         return 0
     import scipy.sparse as sp

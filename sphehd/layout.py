@@ -76,6 +76,10 @@ class Circle(Shape):
         return 2.0 * self.R
 
 
+class Sphere(Circle):
+    """A sphere (3D) of radius ``R`` about ``center``; the same level set as a circle."""
+
+
 @dataclass(frozen=True)
 class Ellipse(Shape):
     """Semi-axes ``a`` along x and ``b`` along y, turned by ``angle`` (radians)."""
@@ -99,7 +103,26 @@ class Ellipse(Shape):
 
 
 @dataclass(frozen=True)
+class Ellipsoid(Shape):
+    """Semi-axes ``axes`` (one per dimension) along the coordinate axes about ``center``."""
+    center: tuple
+    axes: tuple
+
+    def __post_init__(self):
+        for k, a in enumerate(self.axes):
+            _positive("Ellipsoid", **{f"axes[{k}]": a})
+
+    def phi(self, x):
+        q = (x - np.asarray(self.center, float)) / np.asarray(self.axes, float)
+        return (np.linalg.norm(q, axis=1) - 1.0) * min(self.axes)
+
+    def extent(self):
+        return 2.0 * min(self.axes)
+
+
+@dataclass(frozen=True)
 class Rectangle(Shape):
+    """The box [lo, hi], in any dimension."""
     lo: tuple
     hi: tuple
 
@@ -237,3 +260,71 @@ def interface_rows(lo, hi, dx, shape: Shape, rows: int = 4, relax: bool = True):
         x = fickian_relax(x, move, dx)
         x = x[np.all((x > lo) & (x < hi), axis=1)]
     return x, shape.phi(x) < 0.0
+
+
+def shell_points(center, r, dx):
+    """Points at spacing near dx on the circle (2D) or sphere (3D) of radius ``r`` about
+    ``center``, mirror-symmetric about each coordinate plane through the centre and off
+    those planes: a ring of 4k points at angles (i + 1/2) 2 pi / 4k; on a sphere, an even
+    number of latitude bands at polar angles (j + 1/2) pi / nb, each a ring of 4k points."""
+    center = np.asarray(center, float)
+    if center.size == 2:
+        m = 4 * max(int(round(2.0 * np.pi * r / dx / 4.0)), 1)
+        th = (np.arange(m) + 0.5) * 2.0 * np.pi / m
+        return center + r * np.stack([np.cos(th), np.sin(th)], axis=1)
+    nb = 2 * max(int(round(np.pi * r / dx / 2.0)), 1)
+    pts = []
+    for j in range(nb):
+        th = (j + 0.5) * np.pi / nb
+        m = 4 * max(int(round(2.0 * np.pi * r * np.sin(th) / dx / 4.0)), 1)
+        ph = (np.arange(m) + 0.5) * 2.0 * np.pi / m
+        st = np.sin(th)
+        pts.append(center + r * np.stack([st * np.cos(ph), st * np.sin(ph),
+                                          np.full(m, np.cos(th))], axis=1))
+    return np.concatenate(pts)
+
+
+def sphere_rows(lo, hi, dx, center, R, rows: int = 4, mirrors=(), relax: bool = True):
+    """Particles filling the box [lo, hi] (2D or 3D) with ``rows`` shells of spacing dx on
+    each side of the circle or sphere of radius ``R`` about ``center``, at radii
+    R +- (k + 1/2) dx (:func:`shell_points`), and the lattice elsewhere; the seam is
+    relaxed as in :func:`interface_rows`. ``mirrors``: the symmetry planes ((axis, value)
+    pairs) that cut the box; the centre lies on each, the layout is the part of the whole
+    symmetric one inside the box, and the relaxation sees the mirror images. Returns
+    (x, inside)."""
+    lo = np.asarray(lo, float)
+    hi = np.asarray(hi, float)
+    center = np.asarray(center, float)
+    for a, v in mirrors:
+        if abs(center[a] - v) > 1e-9 * max(R, dx):
+            raise ConfigError(f"sphere_rows: the centre {tuple(center)} must lie on the "
+                              f"symmetry plane {'xyz'[a]} = {v}")
+    pts, radii = [], []
+    for k in range(rows):
+        for sgn in (1.0, -1.0):
+            r = R + sgn * (k + 0.5) * dx
+            if r > 0.25 * dx:
+                pts.append(shell_points(center, r, dx))
+                radii.append(np.full(len(pts[-1]), r))
+    lat = lattice(lo, hi, dx)
+    d_lat = np.linalg.norm(lat - center, axis=1) - R
+    far = lat[np.abs(d_lat) >= rows * dx]
+    x = np.concatenate(pts + [far])
+    shell_r = np.concatenate(radii + [np.full(len(far), np.nan)])
+    inside_box = np.all((x > lo) & (x < hi), axis=1)
+    x, shell_r = x[inside_box], shell_r[inside_box]
+    if relax:
+        from .physics.shifting import fickian_relax
+        # the shells even out along themselves, the seam with the lattice freely; the
+        # particles within 3 dx of a wall (not a symmetry plane) stay
+        d = np.abs(np.linalg.norm(x - center, axis=1) - R)
+        wall = np.full(len(x), np.inf)
+        for a in range(lo.size):
+            for v in (lo[a], hi[a]):
+                if not any(ma == a and abs(mv - v) < 1e-9 * dx for ma, mv in mirrors):
+                    wall = np.minimum(wall, np.abs(x[:, a] - v))
+        move = np.flatnonzero((wall > 3.0 * dx) & (d < (rows + 2.0) * dx))
+        x = fickian_relax(x, move, dx, mirrors=tuple(mirrors),
+                          shells=(center, shell_r[move]))
+        x = x[np.all((x > lo) & (x < hi), axis=1)]
+    return x, np.linalg.norm(x - center, axis=1) < R

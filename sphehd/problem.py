@@ -18,13 +18,13 @@ import numpy as np
 
 from . import diagnostics as dg
 from .boundaries import Box, ScalarBC, VelocityBC, side_names
-from .layout import Shape, interface_rows
+from .layout import Circle, Shape, interface_rows, sphere_rows
 from .materials import Fluid
 from .params import ConfigError
 from .state import Particles, lattice
 
 PHYSICS = ("surface_tension", "gravity", "ehd", "ehd_perfect", "heat")
-VELOCITY = ("no_slip", "free_slip", "periodic")
+VELOCITY = ("no_slip", "free_slip", "periodic", "symmetry")
 RECORDERS = ("D", "centroid", "area", "drop_count", "kinetic_energy", "max_speed")
 
 
@@ -32,8 +32,13 @@ RECORDERS = ("D", "centroid", "area", "drop_count", "kinetic_energy", "max_speed
 class Side:
     """The conditions on one side of the box.
 
-    velocity: ``"no_slip"`` (with ``wall_velocity`` for a moving wall), ``"free_slip"``
-    (also the symmetry plane of the velocity) or ``"periodic"`` (both sides of the axis);
+    velocity: ``"no_slip"`` (with ``wall_velocity`` for a moving wall), ``"free_slip"``,
+    ``"periodic"`` (both sides of the axis) or ``"symmetry"``: a symmetry plane through
+    the problem, where the velocity is a free-slip mirror and the pressure, temperature
+    and colour are even; the potential is even there too (None), or odd with
+    ``potential=0.0`` on a plane normal to the field through the drop's centre (the
+    electrodes' values then antisymmetric about it). Shapes may cross a symmetry side;
+    the diagnostics measure the whole problem (:func:`sphehd.diagnostics.unfold`).
     pressure: a value (Dirichlet, e.g. an open top) or None (the projection's Neumann
     condition); potential: the electrode's value in V, or None (insulating); temperature:
     a value in K, or None (insulated).
@@ -47,8 +52,8 @@ class Side:
 
 @dataclass(frozen=True)
 class Domain:
-    """The box [lo, hi] and its sides (names ``x-``, ``x+``, ``y-``, ``y+``); a side
-    not given is a no-slip, insulating wall. A side may be given as its velocity kind
+    """The box [lo, hi] in 2D or 3D and its sides (names ``x-``, ``x+``, ``y-``, ``y+``
+    and in 3D ``z-``, ``z+``); a side not given is a no-slip, insulating wall. A side may be given as its velocity kind
     alone (``{"x-": "periodic", "x+": "periodic"}``)."""
     lo: tuple
     hi: tuple
@@ -65,9 +70,9 @@ class Domain:
 
     def check(self):
         dim = len(self.lo)
-        if dim != 2 or len(self.hi) != 2:
+        if dim not in (2, 3) or len(self.hi) != dim:
             raise ConfigError(f"domain: lo = {self.lo!r} and hi = {self.hi!r} must have "
-                              "2 entries (the problem builder is 2D)")
+                              "2 entries (2D) or 3 (3D), the same number")
         if not all(h > l for l, h in zip(self.lo, self.hi)):
             raise ConfigError(f"domain: hi = {self.hi!r} must exceed lo = {self.lo!r} "
                               "on every axis")
@@ -80,13 +85,21 @@ class Domain:
             if s.velocity not in VELOCITY:
                 raise ConfigError(f"domain side {k!r}: velocity {s.velocity!r} not in "
                                   f"{VELOCITY}")
-        for a in "xy":
+        for a in "xyz"[:dim]:
             per = [self.side(a + s).velocity == "periodic" for s in "-+"]
             if per[0] != per[1]:
                 raise ConfigError(f"domain sides {a}- and {a}+: both periodic or neither")
         for k in names:
             s = self.side(k)
-            d = "xy".index(k[0])
+            d = "xyz".index(k[0])
+            if s.velocity == "symmetry":
+                for attr in ("pressure", "temperature"):
+                    if getattr(s, attr) is not None:
+                        raise ConfigError(f"domain side {k!r}: a symmetry side has an even "
+                                          f"{attr} and takes no value")
+                if s.potential not in (None, 0.0):
+                    raise ConfigError(f"domain side {k!r}: a symmetry side's potential is "
+                                      f"even (None) or odd (0.0), not {s.potential!r}")
             if s.velocity == "periodic":
                 for attr in ("pressure", "potential", "temperature"):
                     if getattr(s, attr) is not None:
@@ -102,21 +115,31 @@ class Domain:
                                       f"{dim} components and move along the wall "
                                       f"(component {d} = 0)")
 
+    @property
+    def dim(self):
+        return len(self.lo)
+
     def check_spacing(self, dx):
-        for d in range(2):
+        for d in range(self.dim):
             n = (self.hi[d] - self.lo[d]) / dx
             if abs(n - round(n)) > 1e-6 * max(n, 1.0):
                 raise ConfigError(f"dx = {dx!r}: the box side {self.hi[d] - self.lo[d]!r} "
-                                  f"along {'xy'[d]} must hold a whole number of spacings "
+                                  f"along {'xyz'[d]} must hold a whole number of spacings "
                                   f"({n:.4g}); use dx = side / {max(int(round(n)), 1)}")
 
     def box(self) -> Box:
         return Box(tuple(self.lo), tuple(self.hi),
                    {k: "periodic" if self.side(k).velocity == "periodic" else "wall"
-                    for k in side_names(2)})
+                    for k in side_names(self.dim)}, symmetry=tuple(self.symmetry_sides()))
 
     def walls(self):
-        return [k for k in side_names(2) if self.side(k).velocity != "periodic"]
+        return [k for k in side_names(self.dim) if self.side(k).velocity != "periodic"]
+
+    def symmetry_sides(self):
+        return [k for k in side_names(self.dim) if self.side(k).velocity == "symmetry"]
+
+    def mirrors(self):
+        return self.box().mirrors()
 
     def scalar_bcs(self, attr):
         return {k: ScalarBC("dirichlet", float(getattr(self.side(k), attr)))
@@ -164,17 +187,21 @@ def _check_shapes(domain: Domain, dx: float, ps):
             raise ConfigError(f"shapes[{i}] ({type(s).__name__}): its smallest feature "
                               f"{ext:.4g} m holds fewer than 4 particles at dx = {dx:.4g} "
                               f"m; use dx <= {ext / 4:.4g}")
-        for d in range(2):
-            if domain.side("xy"[d] + "-").velocity != "periodic":
+        dim = domain.dim
+        for d in range(dim):
+            if domain.side("xyz"[d] + "-").velocity != "periodic":
                 continue
-            t = np.arange(lo[1 - d], hi[1 - d], 0.25 * dx)
+            others = [a for a in range(dim) if a != d]
+            grids = np.meshgrid(*[np.arange(lo[a], hi[a], 0.25 * dx) for a in others],
+                                indexing="ij")
             for edge in (lo[d], hi[d]):
-                pts = np.empty((t.size, 2))
+                pts = np.empty((grids[0].size, dim))
                 pts[:, d] = edge
-                pts[:, 1 - d] = t
+                for a, gr in zip(others, grids):
+                    pts[:, a] = gr.ravel()
                 if s.contains(pts).any():
                     raise ConfigError(f"shapes[{i}] ({type(s).__name__}) crosses the "
-                                      f"periodic sides along {'xy'[d]}; move it inside")
+                                      f"periodic sides along {'xyz'[d]}; move it inside")
 
 
 def particles(domain: Domain, dx: float, shapes=()):
@@ -186,12 +213,19 @@ def particles(domain: Domain, dx: float, shapes=()):
     domain.check_spacing(dx)
     _check_shapes(domain, dx, ps)
     lo, hi = np.asarray(domain.lo, float), np.asarray(domain.hi, float)
-    if ps:
+    mirrors = domain.mirrors()
+    if len(ps) == 1 and isinstance(ps[0][1], Circle) and (domain.dim == 3 or mirrors):
+        sph = ps[0][1]
+        x, _ = sphere_rows(lo, hi, dx, sph.center, sph.R,
+                           mirrors=[m for m in mirrors if
+                                    abs(sph.center[m[0]] - m[1]) < 1e-9 * sph.R])
+    elif ps and domain.dim == 2:
         union = ps[0][1]
         for _, s in ps[1:]:
             union = union | s
         x, _ = interface_rows(lo, hi, dx, union)
     else:
+        # 3D shapes other than a single sphere sit on the lattice (a staircase interface)
         x = lattice(lo, hi, dx)
     phase = np.zeros(len(x), dtype=np.int32)
     for i, (k, s) in enumerate(ps):
@@ -219,7 +253,7 @@ def _recorder(names, drop_phases):
                 row["D"] = dg.deformation_moments(m, axis=1)[0]
             if "centroid" in names:
                 c = dg.centroid(m)
-                row.update(centroid_x=float(c[0]), centroid_y=float(c[1]))
+                row.update({f"centroid_{'xyz'[a]}": float(c[a]) for a in range(len(c))})
             if "area" in names:
                 row["area"] = dg.area(m)
             if "drop_count" in names:
@@ -235,22 +269,25 @@ def _recorder(names, drop_phases):
 
 
 def build(domain: Domain, dx: float, phases, t_end: float, shapes=(), physics=(),
-          gamma=0.0, gamma_T=0.0, T0=None, g=(0.0, -9.81), initial=None,
+          gamma=0.0, gamma_T=0.0, T0=None, g=None, initial=None,
           record=("max_speed",), record_dt=None, record_every=0, stop_when=None,
-          numerics=None, params=None, layout=None, corner_potential=None):
+          numerics=None, params=None, layout=None, corner_potential=None,
+          field_ramp=0.0):
     """The simulation of a described problem (module docstring).
 
     phases: the Fluid of each phase, one or two (phase 0 the bulk, phase 1 in the
     shapes); shapes: a Shape, or a list of them (which may overlap); physics: names from
     :data:`PHYSICS`; gamma [N/m] the surface tension (gamma_T [N/(m K)] and T0 [K] for
     gamma(T) = gamma + gamma_T (T - T0)); g [m/s^2] the gravity vector for
-    ``"gravity"``; initial: {"v": f(x) -> (n, 2), "p": f(x) -> (n,), "T": f(x) -> (n,)};
+    ``"gravity"`` (default 9.81 along -y, in 2D and 3D); initial: {"v": f(x) -> (n, dim),
+    "p": f(x) -> (n,), "T": f(x) -> (n,)};
     record: names from :data:`RECORDERS` or functions sim -> dict, every ``record_dt`` s
     (default t_end / 200) or every ``record_every`` steps into series.csv;
     stop_when(sim) -> bool ends the run early. ``layout``: particles laid out elsewhere
     (:class:`sphehd.state.Particles` with their phases), used instead of the shapes'.
     ``corner_potential``: the potential of the corner images where two electrode walls
-    meet (:class:`sphehd.physics.electric.ElectricField`'s ``corner_value``).
+    meet (:class:`sphehd.physics.electric.ElectricField`'s ``corner_value``);
+    ``field_ramp`` [s]: the field's switch-on time (its ``ramp``; 0: at t = 0).
     """
     from .model import FieldBCs, Model
     from .physics import Gravity, Viscosity
@@ -286,6 +323,8 @@ def build(domain: Domain, dx: float, phases, t_end: float, shapes=(), physics=()
     if layout is not None:
         if ps:
             raise ConfigError("give shapes or a layout, not both")
+        if layout.dim != domain.dim:
+            raise ConfigError(f"the layout is {layout.dim}D, the domain {domain.dim}D")
         present = set(np.unique(layout.phase).tolist())
         if present != set(range(len(phases))):
             raise ConfigError(f"the layout holds phases {sorted(present)}; phases gives "
@@ -323,8 +362,11 @@ def build(domain: Domain, dx: float, phases, t_end: float, shapes=(), physics=()
             raise ConfigError(f"initial: {k!r} not in ('v', 'p', 'T')")
     if heat_on and "T" not in initial:
         raise ConfigError("physics 'heat' needs initial['T'] = f(x) (K)")
-    if "gravity" in physics and (len(tuple(g)) != 2 or not np.all(np.isfinite(g))):
-        raise ConfigError(f"g = {g!r} must be a finite vector of 2 components (m/s^2)")
+    dim = domain.dim
+    if g is None:
+        g = (0.0, -9.81) if dim == 2 else (0.0, -9.81, 0.0)
+    if "gravity" in physics and (len(tuple(g)) != dim or not np.all(np.isfinite(g))):
+        raise ConfigError(f"g = {g!r} must be a finite vector of {dim} components (m/s^2)")
     if record_dt is not None and not (np.isfinite(record_dt) and record_dt > 0):
         raise ConfigError(f"record_dt = {record_dt!r} must be > 0 (s)")
     if not (isinstance(record_every, int) and record_every >= 0):
@@ -352,7 +394,7 @@ def build(domain: Domain, dx: float, phases, t_end: float, shapes=(), physics=()
     if ehd:
         terms.append(ElectricField(potential,
                                    mode="perfect" if "ehd_perfect" in physics else "leaky",
-                                   corner_value=corner_potential))
+                                   corner_value=corner_potential, ramp=field_ramp))
     terms.append(Viscosity())
     if "surface_tension" in physics:
         terms.append(SurfaceTension(gamma, gamma_T, T0 or 0.0))
@@ -362,7 +404,9 @@ def build(domain: Domain, dx: float, phases, t_end: float, shapes=(), physics=()
         terms.append(Gravity(tuple(g)))
     if two_phase:
         geometry = InterfaceGeometry()
-    velocity = {k: VelocityBC(domain.side(k).velocity, tuple(domain.side(k).wall_velocity))
+    velocity = {k: VelocityBC("free_slip" if domain.side(k).velocity == "symmetry"
+                              else domain.side(k).velocity,
+                              tuple(domain.side(k).wall_velocity))
                 for k in domain.walls()}
     model = Model(parts, domain.box(), dx, phases, terms,
                   bcs=FieldBCs(velocity=velocity, pressure=domain.scalar_bcs("pressure")),

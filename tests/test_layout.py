@@ -67,3 +67,17 @@ def test_shapes_combine_by_their_level_sets():
     np.testing.assert_allclose(Rectangle((0, 0), (1, 1)).phi(np.array([[0.5, 0.5],
                                                                         [2.0, 0.5]])),
                                [-0.5, 1.0])
+
+
+def test_relaxed_ring_seam_near_a_wall_stays_inside_the_box():
+    """laplace with rings_relaxed at resolution 24 (the seam 2 dx from the walls): the
+    seam's relaxation leaves the particles within 3 dx of a wall in place, so none is
+    pushed through it (found by the fuzzing: 24 particles outside the box, and a PPE
+    that CG could not solve)."""
+    from sphehd.cases import get_case
+    from sphehd.params import resolve
+    mod = get_case("laplace")
+    sim = mod.build(resolve(mod.Params, {"layout": "rings_relaxed", "resolution": 24}))
+    x, dx = sim.model.particles.x, sim.model.dx
+    L = 24 * dx
+    assert np.minimum(x, L - x).min() >= 0.5 * dx - 1e-12

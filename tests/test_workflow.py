@@ -19,6 +19,9 @@ CASE = ("taylor_green", {"resolution": 24, "t_end": 0.2})
 
 RESTART_CASES = [CASE, ("ehd_drop", {"resolution": 32, "t_end": 4.0, "steady_stop": False}),
                  ("tc_migration", {"resolution": 24, "t_end": 0.002}),
+                 # 3D, on an octant of the box (three symmetry planes)
+                 ("laplace", {"dim": 3, "symmetry": "octant", "resolution": 24,
+                              "t_end": 0.1}),
                  # a gradual re-lay of the interface band running across the checkpoint
                  ("ehd_drop", {"resolution": 32, "t_end": 4.0, "steady_stop": False,
                                "relay_every": 0.3, "relay_steps": 10})]

@@ -6,6 +6,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..params import ConfigError
 from ..physics.shifting import fickian_relax
 from ..state import Particles, lattice
 
@@ -15,7 +16,8 @@ from ..state import Particles, lattice
 #: values are (resolution and end time are judged by the ``at`` conditions)
 RUN_KEYS = frozenset({"resolution", "dx", "t_end", "t_end_star", "steady_stop", "steady_tol",
                       "seed", "seeds", "record_dt", "layout", "relay_every", "relay_width",
-                      "relay_steps", "relay_relax", "pressure_bc", "ramp_periods", "jitter"})
+                      "relay_steps", "relay_relax", "pressure_bc", "ramp_periods", "jitter",
+                      "symmetry"})
 #: ``at`` keys that hold from the stated value up (a finer or longer run is judged too)
 AT_LEAST_KEYS = frozenset({"resolution", "t_end", "t_end_star"})
 
@@ -186,18 +188,21 @@ def ring_lattice(lo, hi, dx, center, r_rings, r_interface=None, r_core=0.0,
     x = x[inside]
     if relax_seam:
         for seam in (r_out, r_in) if r_in > 0 else (r_out,):
-            x = _relax_seam(x, center, seam, dx)
+            x = _relax_seam(x, center, seam, dx, lo, hi)
     return x
 
 
-def _relax_seam(x, center, r_out, dx, iterations=40, h_over_dx=1.5):
+def _relax_seam(x, center, r_out, dx, lo, hi, iterations=40, h_over_dx=1.5):
     """Even out the seam between the rings and the lattice: particles within 2 dx of
     r_out move down the gradient of the kernel sum C_i = dx^2 sum_j W_ij (Fickian
     shifting, dr = -D grad C with D = 0.1 h^2 per iteration; Lind et al. 2012:
-    :func:`sphehd.physics.shifting.fickian_relax`), the others stay. Used once, when a
-    case builds its particles."""
+    :func:`sphehd.physics.shifting.fickian_relax`), the others stay, and so do those
+    within 3 dx of the box [lo, hi], whose kernel sums lack the wall's images (they
+    would be pushed through the wall). Used once, when a case builds its particles."""
     rad = np.linalg.norm(x - center, axis=1)
-    move = np.flatnonzero(np.abs(rad - r_out) < 2.0 * dx)
+    wall = np.min(np.concatenate([x - np.asarray(lo, float), np.asarray(hi, float) - x],
+                                 axis=1), axis=1)
+    move = np.flatnonzero((np.abs(rad - r_out) < 2.0 * dx) & (wall > 3.0 * dx))
     return fickian_relax(x, move, dx, iterations, h_over_dx)
 
 
@@ -236,3 +241,35 @@ def drop_particles(lo, hi, dx, center, R, inside=None, relaxed=False):
     mask = inside(x) if inside is not None else np.linalg.norm(x - center, axis=1) < R
     return Particles(x=x, v=np.zeros_like(x), m=np.ones(len(x)), phase=mask.astype(np.int32),
                      id=np.arange(len(x)))
+
+
+SYMMETRY = ("none", "half", "quarter", "octant")
+SYMMETRY_DOC = ("symmetry planes through the drop's centre: none, half (the plane x = c), "
+                "quarter (2D: x and y; 3D: x and z, the planes that hold the y axis), "
+                "octant (3D: x, y and z)")
+
+
+def symmetry_axes(dim: int, symmetry: str) -> tuple:
+    """The axes whose planes through the drop's centre are symmetry planes (SPEC 13):
+    half x; quarter x, y in 2D and x, z in 3D (both hold the y axis, the field and
+    gravity axis); octant x, y, z (3D only)."""
+    if symmetry == "octant" and dim != 3:
+        raise ConfigError("parameter 'symmetry' = 'octant' needs dim = 3; allowed in 2D: "
+                          "none, half, quarter")
+    return {"none": (), "half": (0,), "quarter": (0, 1) if dim == 2 else (0, 2),
+            "octant": (0, 1, 2)}[symmetry]
+
+
+def symmetric_domain(lo, hi, center, axes, sides=None, plane_potential=None):
+    """A :class:`sphehd.problem.Domain` for the part of the box [lo, hi] on the high side
+    of the planes through ``center`` normal to ``axes``, which become symmetry sides
+    (``plane_potential``: {axis: 0.0} for an odd potential on that plane); ``sides``
+    gives the other sides."""
+    from .. import problem as pb
+    lo = list(lo)
+    sides = dict(sides or {})
+    for a in axes:
+        lo[a] = float(center[a])
+        pot = (plane_potential or {}).get(a)
+        sides["xyz"[a] + "-"] = pb.Side(velocity="symmetry", potential=pot)
+    return pb.Domain(tuple(lo), tuple(hi), sides)

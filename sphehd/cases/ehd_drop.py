@@ -95,7 +95,11 @@ from ..physics.interface import InterfaceGeometry
 from ..physics.relay import Relay
 from ..physics.surface_tension import SurfaceTension
 from ..simulation import Simulation
-from ._common import SLOW_FLOW_SHIFT, SLOW_FLOW_SHIFT_REASON, Tolerance, drop_particles, tolerance_table_doc
+from .. import problem as pb
+from ..layout import Sphere
+from ._common import (SLOW_FLOW_SHIFT, SLOW_FLOW_SHIFT_REASON, SYMMETRY, SYMMETRY_DOC,
+                      Tolerance, drop_particles, symmetric_domain, symmetry_axes,
+                      tolerance_table_doc)
 
 NAME = "ehd_drop"
 REFERENCE_LENGTH = "box side L"
@@ -168,9 +172,30 @@ class Params:
     relay_relax: int = param(40, low=0, high=1000,
                              doc="Fickian iterations evening out the density around each "
                                  "re-laid band (0: none)")
+    dim: int = param(2, low=2, high=3, doc="dimensions (3: a sphere, the field along y)")
+    symmetry: str = param("none", choices=SYMMETRY, doc=SYMMETRY_DOC + "; the plane y = c "
+                          "is normal to the field, with phi = 0 on it")
 
     def validate(self):
         materials(self)
+        axes = symmetry_axes(self.dim, self.symmetry)
+        if self.dim == 3 or axes:
+            what = f"dim = {self.dim}, symmetry = {self.symmetry!r}"
+            if self.D0 != 0.0:
+                raise ConfigError(f"parameter 'D0' = {self.D0!r}: an initial deformation "
+                                  f"needs dim = 2 without symmetry ({what}); use D0 = 0")
+            if self.relay_every > 0:
+                raise ConfigError(f"parameter 'relay_every' needs dim = 2 without symmetry "
+                                  f"({what}); use 0")
+            if self.pressure_bc == "dirichlet_top" and 1 in axes:
+                raise ConfigError("parameter 'pressure_bc' = 'dirichlet_top' needs the top "
+                                  "side, which the symmetry plane y removes; use mean_zero")
+            if self.layout != "rings":
+                raise ConfigError(f"parameter 'layout' = {self.layout!r}: with {what} the "
+                                  "drop is laid on relaxed shells; leave layout = 'rings'")
+            if self.resolution % 2:
+                raise ConfigError(f"parameter 'resolution' = {self.resolution}: with {what}"
+                                  " it must be even (the centre planes between particles)")
         if self.resolution / self.L_over_R < 4:
             raise ConfigError(f"parameter 'resolution': the drop radius must span at least "
                               f"4 particles (resolution / L_over_R = "
@@ -293,8 +318,21 @@ def dimensionless(p: Params) -> dict:
 
 def surface_u_theta(model, center, a):
     """Coefficient c of the least-squares fit u_theta = c sin 2 theta over particles within
-    dx of r = a (theta from the vertical field axis; u_theta > 0 toward the equator)."""
+    dx of r = a (theta from the vertical field axis; u_theta > 0 toward the equator; in
+    3D, in the meridian plane of each particle)."""
     x = model.particles.x - center
+    if x.shape[1] == 3:
+        v = model.particles.v
+        rvec = x.copy()
+        rvec[:, 1] = 0.0
+        rho = np.linalg.norm(rvec, axis=1)
+        sel = (np.abs(np.hypot(rho, x[:, 1]) - a) < model.dx) & (rho > 0)
+        th = np.arctan2(rho[sel], x[sel, 1])
+        v_rho = (v[sel] * rvec[sel]).sum(axis=1) / rho[sel]
+        ut = v_rho * np.cos(th) - v[sel, 1] * np.sin(th)
+        s2 = np.sin(2 * th)
+        den = float(np.dot(s2, s2))
+        return float(np.dot(ut, s2) / den) if den > 0 else 0.0
     r = np.hypot(x[:, 0], x[:, 1])
     sel = np.abs(r - a) < model.dx
     th = np.arctan2(x[sel, 0], x[sel, 1])
@@ -437,7 +475,58 @@ by -0.7 % (SD1), +1.3 % (SD2) and -1.2 % (SD4). The SD1, SD2 and SD4 runs at 240
 docs/status.md use 0.05."""
 
 
+def _build_symmetric(p: Params, numerics) -> Simulation:
+    """The drop in 3D or on part of its box (``dim``, ``symmetry``): built with the
+    problem builder, the sphere (circle) on relaxed shells, the field along y; with the
+    plane y = c a symmetry side, the potential is odd about it (0 there, E0 L/2 on the
+    top electrode)."""
+    eps_d, cond_d, eps_b, cond_b, gamma, overridden = materials(p)
+    L = p.L_over_R * p.R_drop
+    dx = L / p.resolution
+    c = np.full(p.dim, L / 2)
+    axes = symmetry_axes(p.dim, p.symmetry)
+    sides = {} if p.E0 <= 0 else {"y+": pb.Side(potential=p.E0 * (L / 2 if 1 in axes
+                                                                   else L))}
+    if p.E0 > 0 and 1 not in axes:
+        sides["y-"] = pb.Side(potential=0.0)
+    if p.pressure_bc == "dirichlet_top":
+        sides["y+"] = pb.Side(pressure=0.0, potential=sides.get("y+", pb.Side()).potential)
+    domain = symmetric_domain((0.0,) * p.dim, (L,) * p.dim, c, axes, sides,
+                              plane_potential={1: 0.0} if p.E0 > 0 else None)
+    fluids = [Fluid(rho=p.rho_b, mu=p.mu_b, eps=eps_b, cond=cond_b),
+              Fluid(rho=p.rho_d, mu=p.mu_d, eps=eps_d, cond=cond_d)]
+    T2 = an.capillary_period(p.rho_d, p.rho_b, p.R_drop, gamma)
+    physics = ["surface_tension"]
+    if p.E0 > 0:
+        physics.append("ehd" if p.mode == "leaky" else "ehd_perfect")
+
+    def rec(s):
+        m = s.model
+        cen = dg.centroid(m)
+        row = dict(t=m.time, D=dg.deformation_rays(m, c, axis=1),
+                   D_moments=dg.deformation_moments(m, axis=1)[0], D_interface=np.nan,
+                   centroid_x=cen[0], centroid_y=cen[1],
+                   u_theta_45=surface_u_theta(m, c, p.R_drop), max_speed=dg.max_speed(m),
+                   area_drift=dg.area(m) / s.case_data["area0"] - 1.0,
+                   gap_pole=np.nan, gap_equator=np.nan)
+        if p.dim == 3:
+            row["centroid_z"] = cen[2]
+        s.record(**row)
+    sim = pb.build(domain, dx, fluids, p.t_end, shapes=[Sphere(tuple(c), p.R_drop)],
+                   physics=physics, gamma=gamma, numerics=numerics, params=p,
+                   record=(), field_ramp=p.ramp_periods * T2)
+    sim.case_data.update(center=c, T2=T2, area0=dg.area(sim.model), t_steady=None)
+    if overridden:
+        sim.notes.append("preset values overridden by: " + ", ".join(overridden))
+    sim.add_callback(rec, every_time=T2 / 40, name="series")
+    if p.steady_stop:
+        sim.stop_when = steady_test
+    return sim
+
+
 def build(p: Params, numerics=None) -> Simulation:
+    if p.dim == 3 or p.symmetry != "none":
+        return _build_symmetric(p, numerics)
     if numerics is not None and numerics.potential_operator == "ghost_fluid" and p.E0 > 0:
         import warnings
         warnings.warn(GHOST_FLUID_WARNING, stacklevel=2)
@@ -584,6 +673,14 @@ def reference(p: Params) -> dict:
     out["box_circulation_factor"] = out["u_theta_45_box"] / out["u_theta_45"] \
         if out["u_theta_45"] else np.nan
     out["box_tangential_stress_factor"] = box["f_t2"] / T if T else np.nan
+    if p.dim == 3:
+        # a sphere: Taylor's (1966) deformation and surface velocity, unbounded (the 2D
+        # box theory does not apply)
+        out["u_theta_45"] = an.surface_velocity_taylor_3d(eps_b, p.E0, p.R_drop, p.mu_b,
+                                                          S, R, M)
+        for k in ("u_theta_45_box_range", "D_2D_box", "u_theta_45_box",
+                  "box_circulation_factor", "box_tangential_stress_factor"):
+            out[k] = np.nan if k != "u_theta_45_box_range" else [np.nan, np.nan]
     if _is_pure_preset(p):
         out["D_basilisk"] = D_BASILISK[p.preset] if p.E0 == 1.0 else None
         out["D_thesis"] = D_THESIS[p.preset] if p.E0 == 1.0 else None
@@ -633,7 +730,13 @@ def measure(sim) -> dict:
         out[k] = float(s[k][-1]) if k in s else np.nan
     # the re-lays so far (the relay term acts at the first step past each multiple)
     out["relay_count"] = int(sim.model.time // p.relay_every) if p.relay_every > 0 else 0
-    out.update(_profile_metrics(sim, ref))
+    if p.dim == 2 and p.symmetry == "none":
+        out.update(_profile_metrics(sim, ref))
+    if p.dim == 3:
+        out["D_taylor_3d"] = ref["D_taylor_3d"]
+        out["D_over_D_taylor"] = D / ref["D_taylor_3d"] if ref["D_taylor_3d"] else np.nan
+        out["D_moments_over_D_taylor"] = out["D_moments"] / ref["D_taylor_3d"] \
+            if ref["D_taylor_3d"] else np.nan
     out.update(_before_drift(sim, s))
     # the drop's own circulation: before its drift when it drifted (after it, the drop
     # sits against a side wall)

@@ -1,11 +1,15 @@
-"""Young-Laplace: a static circular drop.
+"""Young-Laplace: a static circular drop (2D) or spherical drop (``dim = 3``).
 
-Setup: drop of radius R = 0.01 m at the centre of a square box of side L = 4R,
+Setup: drop of radius R = 0.01 m at the centre of a square (cubic) box of side L = 4R,
 rho = 1000 and mu = 0.1 in both phases, gamma = 0.01 N/m (dp = gamma/R = 1 Pa), no-slip
 walls, pressure all-Neumann with the mean removed (``pressure_bc = "mean_zero"``) or the
 thesis's Dirichlet top (``"dirichlet_top"``). Reference length: the box side L
 (``resolution`` particles across it; ``dx`` > 0 sets the spacing instead, for the sweep of
-V1's second part). Runs for one viscous time rho R^2/mu (1 s) by default.
+V1's second part). Runs for one viscous time rho R^2/mu (1 s) by default. The jump is
+gamma/R in 2D and 2 gamma/R in 3D (SPEC 13). ``symmetry`` runs the half, quarter or
+octant of the box on the high side of symmetry planes through the centre; the drop's
+particles are then laid on shells (:func:`sphehd.layout.sphere_rows`), as they are in
+3D.
 Dimensionless: Laplace number La = gamma rho R / mu^2 = 10, Oh = La^-1/2.
 Metrics (SPEC 7): ``dp`` (mean jump, averaged over the last 10 % of the run), ``dp_l2``,
 ``dp_linf``, ``max_speed``, ``ca_spurious``, ``area_drift``. Declares the drops'
@@ -27,7 +31,9 @@ from ..materials import Fluid
 from ..params import ConfigError, param
 from ..simulation import Simulation
 from ..state import Particles, lattice
-from ._common import (SLOW_FLOW_SHIFT, SLOW_FLOW_SHIFT_REASON, Tolerance, drop_particles,
+from ..layout import Sphere
+from ._common import (SLOW_FLOW_SHIFT, SLOW_FLOW_SHIFT_REASON, SYMMETRY, SYMMETRY_DOC,
+                      Tolerance, drop_particles, symmetric_domain, symmetry_axes,
                       tolerance_table_doc)
 
 NAME = "laplace"
@@ -50,11 +56,23 @@ class Params:
     pressure_bc: str = param("mean_zero", choices=("mean_zero", "dirichlet_top"),
                              doc="pressure condition")
     layout: str = param("rings", choices=("rings", "rings_relaxed", "lattice"),
-                        doc="initial particles: rings around the drop (rings_relaxed: "
-                            "relaxed seam and a lattice core, see ring_lattice), or a "
-                            "plain lattice")
+                        doc="initial particles (2D, no symmetry): rings around the drop "
+                            "(rings_relaxed: relaxed seam and a lattice core, see "
+                            "ring_lattice), or a plain lattice; 3D and symmetric runs "
+                            "lay relaxed shells")
+    dim: int = param(2, low=2, high=3, doc="dimensions")
+    symmetry: str = param("none", choices=SYMMETRY, doc=SYMMETRY_DOC)
 
     def validate(self):
+        axes = symmetry_axes(self.dim, self.symmetry)
+        if axes and self.pressure_bc == "dirichlet_top" and 1 in axes:
+            raise ConfigError("parameter 'pressure_bc' = 'dirichlet_top' needs the top "
+                              "side, which the symmetry plane y removes; use mean_zero")
+        n_side = max(int(round(self.L_over_R * self.R / (self.dx or self.L_over_R * self.R
+                                                         / self.resolution))), 1)
+        if (self.dim == 3 or axes) and n_side % 2:
+            raise ConfigError(f"parameters 'resolution'/'dx': a symmetric or 3D run needs "
+                              f"an even number of particles across L (it is {n_side})")
         dx = self.dx or self.L_over_R * self.R / self.resolution
         if self.R / dx < 4:
             raise ConfigError(f"parameter 'resolution'/'dx': the drop radius must span at "
@@ -65,8 +83,19 @@ TOLERANCES = [
     Tolerance("dp", 1.0, "relative", 0.02, {"resolution": 100, "t_end": 1.0},
               "gamma/R = 1 Pa"),
     Tolerance("dp_l2", 0.0, "max", 0.03, {"resolution": 100, "t_end": 1.0}),
+    Tolerance("dp", 2.0, "relative", 0.03, {"resolution": 40, "t_end": 1.0, "dim": 3},
+              "2 gamma/R = 2 Pa (SPEC 13, R = 10 dx)"),
+    Tolerance("dp_l2", 0.0, "max", 0.05, {"resolution": 40, "t_end": 1.0, "dim": 3}),
+    Tolerance("ca_spurious", 0.0, "max", 2e-3, {"resolution": 40, "t_end": 1.0, "dim": 3}),
+    Tolerance("area_drift", 0.0, "absolute", 5e-3, {"resolution": 40, "t_end": 1.0, "dim": 3},
+              "volume drift"),
 ]
 __doc__ = __doc__.format(TOLERANCES=tolerance_table_doc(TOLERANCES))
+
+
+def tolerances(p: Params):
+    """The rows of this run's dimension."""
+    return [t for t in TOLERANCES if t.at.get("dim", 2) == p.dim]
 
 
 def dimensionless(p: Params) -> dict:
@@ -91,7 +120,23 @@ def build(p: Params, numerics=None) -> Simulation:
     dx = p.dx or L / p.resolution
     n_side = max(int(round(L / dx)), 1)
     L = n_side * dx
-    c = np.array([L / 2, L / 2])
+    c = np.full(p.dim, L / 2)
+    axes = symmetry_axes(p.dim, p.symmetry)
+    fluids = [Fluid(rho=p.rho_b, mu=p.mu_b), Fluid(rho=p.rho_d, mu=p.mu_d)]
+    top = "xyz"[1] + "+"
+    sides = {top: pb.Side(pressure=0.0)} if p.pressure_bc == "dirichlet_top" else {}
+
+    def rec(s):
+        dp, l2, linf = dg.laplace_jump(s.model, c, p.R, p.gamma)
+        return {"dp": dp, "dp_l2": l2, "dp_linf": linf, "max_speed": dg.max_speed(s.model),
+                "area_drift": dg.area(s.model) / s.case_data["area0"] - 1.0}
+    if p.dim == 3 or axes:
+        domain = symmetric_domain((0.0,) * p.dim, (L,) * p.dim, c, axes, sides)
+        sim = pb.build(domain, dx, fluids, p.t_end, shapes=[Sphere(tuple(c), p.R)],
+                       physics=["surface_tension"], gamma=p.gamma, numerics=numerics,
+                       params=p, record=(rec,), record_dt=p.t_end / 200)
+        sim.case_data.update(center=c, area0=dg.area(sim.model))
+        return sim
     if p.layout == "lattice":
         x = lattice((0.0, 0.0), (L, L), dx)
         parts = Particles(x=x, v=np.zeros_like(x), m=np.ones(len(x)),
@@ -100,13 +145,6 @@ def build(p: Params, numerics=None) -> Simulation:
     else:
         parts = drop_particles((0.0, 0.0), (L, L), dx, c, p.R,
                                relaxed=p.layout == "rings_relaxed")
-    sides = {"y+": pb.Side(pressure=0.0)} if p.pressure_bc == "dirichlet_top" else {}
-    fluids = [Fluid(rho=p.rho_b, mu=p.mu_b), Fluid(rho=p.rho_d, mu=p.mu_d)]
-
-    def rec(s):
-        dp, l2, linf = dg.laplace_jump(s.model, c, p.R, p.gamma)
-        return {"dp": dp, "dp_l2": l2, "dp_linf": linf, "max_speed": dg.max_speed(s.model),
-                "area_drift": dg.area(s.model) / s.case_data["area0"] - 1.0}
     sim = pb.build(pb.Domain((0.0, 0.0), (L, L), sides), dx, fluids, p.t_end, layout=parts,
                    physics=["surface_tension"], gamma=p.gamma, numerics=numerics, params=p,
                    record=(rec,), record_dt=p.t_end / 200)
@@ -115,7 +153,7 @@ def build(p: Params, numerics=None) -> Simulation:
 
 
 def reference(p: Params) -> dict:
-    return {"dp": p.gamma / p.R, "dp_l2": 0.0}
+    return {"dp": (p.dim - 1) * p.gamma / p.R, "dp_l2": 0.0}
 
 
 def measure(sim) -> dict:
@@ -126,5 +164,5 @@ def measure(sim) -> dict:
     out.update(dg.spurious_currents(sim.model, p.mu_b, p.gamma))
     out["max_speed_run"] = float(np.max(s["max_speed"][1:])) if len(s["t"]) > 1 else 0.0
     out["area_drift"] = float(s["area_drift"][-1])
-    out["dp_rel_error"] = out["dp"] / (p.gamma / p.R) - 1.0
+    out["dp_rel_error"] = out["dp"] / ((p.dim - 1) * p.gamma / p.R) - 1.0
     return out

@@ -6,7 +6,8 @@ t_end = 1 s (one viscous time d^2/nu). Reference length: the channel width d.
 Reference: the start-up series
 u(y, t) = g_x y (d - y)/(2 nu) - sum_{{n odd}} 4 g_x d^2/(nu pi^3 n^3) sin(n pi y/d) exp(-n^2 pi^2 nu t/d^2)
 at t_end; ``l2_error`` = sqrt(mean((u - u_exact)^2)) / max|u_exact| over all particles
-(``l2_error_steady`` against the parabola). The box is max(resolution/2, 8) particles long.
+(``l2_error_steady`` against the parabola). The box is max(resolution/2, 8) particles long;
+in 3D (``dim = 3``) it is periodic in z too, 8 particles deep.
 
 Tolerances:
 
@@ -37,12 +38,19 @@ class Params:
     g_x: float = param(2e-4, unit="m/s^2", low=0.0, low_open=True, doc="body force along x")
     resolution: int = param(40, low=6, high=4000, doc="particles across d")
     t_end: float = param(1.0, unit="s", low=0.0, low_open=True, doc="end time")
+    dim: int = param(2, low=2, high=3, doc="dimensions (3: periodic in x and z)")
 
 
 TOLERANCES = [
     Tolerance("l2_error", 0.0, "max", 0.01, {"resolution": 40}),
+    Tolerance("l2_error", 0.0, "max", 0.01, {"resolution": 20, "dim": 3}),
 ]
 __doc__ = __doc__.format(TOLERANCES=tolerance_table_doc(TOLERANCES))
+
+
+def tolerances(p: Params):
+    """The rows of this run's dimension."""
+    return [t for t in TOLERANCES if t.at.get("dim", 2) == p.dim]
 
 
 def exact(y, t, d, nu, g_x, nterms=200):
@@ -55,18 +63,23 @@ def exact(y, t, d, nu, g_x, nterms=200):
 
 def channel(p, nx_min=8, top=None):
     """The periodic channel of height d, half as long as it is resolved (at least
-    ``nx_min`` spacings), no-slip walls (``top`` the upper one's Side); (domain, dx)."""
+    ``nx_min`` spacings), no-slip walls (``top`` the upper one's Side); in 3D
+    (``p.dim``) periodic in z too, ``nx_min`` spacings deep; (domain, dx)."""
     dx = p.d / p.resolution
     Lx = max(p.resolution // 2, nx_min) * dx
-    return pb.Domain((0.0, 0.0), (Lx, p.d), {"x-": "periodic", "x+": "periodic",
-                                             "y+": top or pb.Side()}), dx
+    sides = {"x-": "periodic", "x+": "periodic", "y+": top or pb.Side()}
+    if getattr(p, "dim", 2) == 3:
+        sides.update({"z-": "periodic", "z+": "periodic"})
+        return pb.Domain((0.0, 0.0, 0.0), (Lx, p.d, nx_min * dx), sides), dx
+    return pb.Domain((0.0, 0.0), (Lx, p.d), sides), dx
 
 
 def build(p: Params, numerics=None) -> Simulation:
     domain, dx = channel(p)
     u_max = lambda s: {"u_max": float(s.model.particles.v[:, 0].max())}
     return pb.build(domain, dx, [Fluid(rho=p.rho, mu=p.rho * p.nu)], p.t_end,
-                    physics=["gravity"], g=(p.g_x, 0.0), numerics=numerics, params=p,
+                    physics=["gravity"], g=(p.g_x, 0.0, 0.0)[:p.dim], numerics=numerics,
+                    params=p,
                     record=(u_max,), record_dt=p.t_end / 100)
 
 

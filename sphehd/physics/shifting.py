@@ -31,29 +31,61 @@ def xu_shift(model, ctx, vmax, dt):
     return a * model.dx**2 * vmax * dt * s
 
 
-def fickian_relax(x, move, dx, iterations=40, h_over_dx=1.5, kernel="wendland", beta=0.1):
+def _mirror_images(x, mirrors, reach):
+    """Images of the points of ``x`` within ``reach`` of the planes ``mirrors`` ((axis,
+    value) pairs), and of their images in the other planes (edges and corners)."""
+    imgs = []
+    for k in range(1, 1 << len(mirrors)):
+        sel = [mirrors[b] for b in range(len(mirrors)) if k >> b & 1]
+        near = np.ones(len(x), dtype=bool)
+        for a, v in sel:
+            near &= np.abs(x[:, a] - v) < reach
+        y = x[near].copy()
+        for a, v in sel:
+            y[:, a] = 2.0 * v - y[:, a]
+        imgs.append(y)
+    return np.concatenate(imgs) if imgs else np.empty((0, x.shape[1]))
+
+
+def fickian_relax(x, move, dx, iterations=40, h_over_dx=1.5, kernel="wendland", beta=0.1,
+                  mirrors=(), shells=None):
     """Positions (n, dim) with the particles ``move`` (indices) moved ``iterations`` times
-    down the gradient of the kernel sum C_i = dx^2 sum_j W_ij over all particles
+    down the gradient of the kernel sum C_i = dx^dim sum_j W_ij over all particles
     (Fickian shifting, dr = -D grad C with D = ``beta`` h^2 per iteration; Lind et al.
     2012, J. Comput. Phys. 231); the others stay. Evens out the number density where an
     arrangement was built or re-laid (the ring-lattice seam of the drop cases, the edges
     of a re-laid interface band: :mod:`sphehd.physics.relay`). A set-up step, not one
     for every time step: each iteration searches the neighbours of the moved particles
     among those that can reach them (:func:`sphehd.neighbors.build_neighbors`) and
-    takes the gradient from :func:`sphehd.operators.kernel_sum_gradient`."""
+    takes the gradient from :func:`sphehd.operators.kernel_sum_gradient`. ``mirrors``:
+    symmetry planes as (axis, value) pairs, across which the particles see their mirror
+    images, so a layout cut by a symmetry plane relaxes as the whole one would.
+    ``shells``: (center, r) with r of shape (move.size,): a moved particle with a finite
+    r is put back on its sphere |x - center| = r after each iteration (it moves along
+    its shell only); NaN: free."""
     x = np.array(x, dtype=np.float64)
     move = np.unique(np.asarray(move, dtype=np.int64))
     if move.size == 0 or iterations <= 0:
         return x
     h = h_over_dx * dx
     rc = 2.0 * h
+    vol = dx * dx if x.shape[1] == 2 else dx**3
     # the particles that can reach a moved one during the iterations, the moved ones first
     _, near = neighbors_of_points(x[move], x, rc + 0.5 * iterations * beta * h + dx)
     idx = np.concatenate([move, np.setdiff1d(near, move)])
     for _ in range(iterations):
-        nl = build_neighbors(x[idx], move.size, h, KERNEL_CODES[kernel], rc=rc)
+        xs = x[idx]
+        if mirrors:
+            xs = np.concatenate([xs, _mirror_images(xs, list(mirrors), rc)])
+        nl = build_neighbors(xs, move.size, h, KERNEL_CODES[kernel], rc=rc)
         grad = ops.kernel_sum_gradient(nl.ptr, nl.col, nl.x_all, nl.Fij, nl.n)
-        x[move] -= beta * h * h * (dx * dx * grad)
+        x[move] -= beta * h * h * (vol * grad)
+        if shells is not None:
+            c, r = shells
+            on = np.isfinite(r)
+            k = move[on]
+            d = x[k] - c
+            x[k] = c + d * (r[on] / np.linalg.norm(d, axis=1))[:, None]
     return x
 
 

@@ -1,0 +1,116 @@
+"""Three dimensions and symmetry planes (issue 28, SPEC 13): the sphere layout, the
+diagnostics across symmetry planes, and small 3D runs against theory."""
+import numpy as np
+import pytest
+
+from sphehd import diagnostics as dg
+from sphehd.cases import _common
+from sphehd.kernels import KERNEL_CODES, kernel_w
+from sphehd.layout import shell_points, sphere_rows
+from sphehd.neighbors import neighbors_of_points
+from sphehd.params import ConfigError
+from sphehd.runner import run_case
+
+
+def _octant_images(x, c):
+    out = []
+    for sx in (1, -1):
+        for sy in (1, -1):
+            for sz in (1, -1):
+                out.append(c + (x - c) * np.array([sx, sy, sz]))
+    return np.concatenate(out)
+
+
+def test_shell_points_are_mirror_symmetric_and_off_the_planes():
+    c = np.array([0.3, 0.4, 0.5])
+    pts = shell_points(c, 1.05, 0.1)
+    assert np.min(np.abs(pts - c)) > 0.02          # no point on a plane through c
+    for a in range(3):
+        m = pts.copy()
+        m[:, a] = 2 * c[a] - m[:, a]
+        d = np.linalg.norm(m[:, None, :] - pts[None, :, :], axis=2).min(axis=1)
+        assert d.max() < 1e-12                      # its mirror image is a point too
+    # spacing near dx: the shell's area per point is dx^2 within 10 %
+    assert abs(4 * np.pi * 1.05**2 / len(pts) / 0.01 - 1) < 0.1
+
+
+def test_sphere_rows_octant_kernel_sum_is_even_across_the_interface():
+    """The octant's layout with its mirror images: kernel sum dx^3 sum W within 3 % of
+    1 in the band |r - R| < 6 dx (the shells, the seam and the lattice), no two particles
+    closer than 0.6 dx, the shells at R +- (k + 1/2) dx."""
+    dx, R, L = 0.1, 1.0, 3.0
+    x, inside = sphere_rows((0, 0, 0), (L, L, L), dx, (0, 0, 0), R,
+                            mirrors=((0, 0.0), (1, 0.0), (2, 0.0)))
+    assert np.all(x > 0)
+    X = _octant_images(x, np.zeros(3))
+    r = np.linalg.norm(x, axis=1)
+    sel = np.flatnonzero((np.abs(r - R) < 6 * dx) & np.all(x < L - 3 * dx, axis=1))
+    h = 1.5 * dx
+    ptr, col = neighbors_of_points(x[sel], X, 2 * h)
+    s = np.array([sum(kernel_w(KERNEL_CODES["wendland"], float(q), h, 3)
+                      for q in np.linalg.norm(X[col[ptr[k]:ptr[k + 1]]] - x[sel[k]], axis=1))
+                  for k in range(len(sel))]) * dx**3
+    assert np.abs(s - 1).max() < 0.03, (s.min(), s.max())
+    from scipy.spatial import cKDTree
+    d, _ = cKDTree(X).query(x, k=2)
+    assert d[:, 1].min() > 0.6 * dx
+    first = np.abs(r - R) < dx
+    assert np.allclose(np.abs(r[first] - R), 0.5 * dx, atol=1e-9)
+    assert np.array_equal(inside, r < R)
+
+
+def test_sphere_rows_needs_the_centre_on_each_symmetry_plane():
+    with pytest.raises(ConfigError, match="symmetry plane y = 0"):
+        sphere_rows((0, 0, 0), (2, 2, 2), 0.1, (0, 0.5, 0), 0.5, mirrors=((1, 0.0),))
+
+
+def test_unfold_mirrors_positions_and_reverses_vector_components():
+    x = np.array([[0.1, 0.2, 0.3]])
+    v = np.array([[1.0, 2.0, 3.0]])
+    X, V = dg.unfold(x, [(0, 0.0), (2, 0.0)], (v,))
+    assert X.shape == (4, 3)
+    assert np.allclose(X.mean(axis=0), [0.0, 0.2, 0.0])
+    assert np.allclose(V[:, 1], 2.0) and np.allclose(V[:, 0].sum(), 0.0)
+    assert dg.unfold(x, [])[0] is x
+
+
+def test_symmetry_axes():
+    assert _common.symmetry_axes(2, "quarter") == (0, 1)
+    assert _common.symmetry_axes(3, "quarter") == (0, 2)
+    with pytest.raises(ConfigError, match="'symmetry' = 'octant' needs dim = 3"):
+        _common.symmetry_axes(2, "octant")
+
+
+def test_hydrostatic_3d_against_rho_g_depth():
+    m = run_case("hydrostatic", {"dim": 3, "resolution": 12, "t_end": 0.2}, write=False,
+                 quiet=True)["metrics"]
+    assert m["p_l2_error"] < 1e-3
+    assert m["max_speed"] < 1e-4
+
+
+def test_poiseuille_3d_start_up_against_the_series():
+    m = run_case("poiseuille", {"dim": 3, "resolution": 12, "t_end": 0.3}, write=False,
+                 quiet=True)["metrics"]
+    assert m["l2_error"] < 0.02
+
+
+def test_laplace_3d_octant_jump_and_volume():
+    """A sphere on an octant of its box (R = 6 dx): dp within 5 % of 2 gamma / R (SPEC
+    13); the unfolded drop's volume within 2 % of 4/3 pi R^3, its centroid at the
+    box's corner (the centre of the whole drop)."""
+    res = run_case("laplace", {"dim": 3, "symmetry": "octant", "resolution": 24,
+                               "t_end": 0.2}, write=False, quiet=True)
+    m = res["metrics"]
+    assert abs(m["dp"] / 2.0 - 1.0) < 0.05, m["dp"]
+    assert abs(m["area_drift"]) < 5e-3
+    sim = res["_sim"]
+    vol = dg.volume(sim.model)
+    assert abs(vol / (4 / 3 * np.pi * 0.01**3) - 1) < 0.02
+    assert np.allclose(dg.centroid(sim.model), sim.case_data["center"], atol=1e-12)
+
+
+def test_3d_parameters_are_checked_before_the_run():
+    with pytest.raises(ConfigError, match="even number of particles"):
+        run_case("laplace", {"dim": 3, "resolution": 25}, write=False, quiet=True)
+    with pytest.raises(ConfigError, match="needs dim = 3"):
+        run_case("laplace", {"symmetry": "octant"}, write=False, quiet=True)
