@@ -207,14 +207,17 @@ def _check_shapes(domain: Domain, dx: float, ps):
 def particles(domain: Domain, dx: float, shapes=()):
     """Particles at rest filling the domain at spacing ``dx``: phase 1 in the shapes (a
     Shape, or a list of them, which may overlap), phase 0 elsewhere; the interface is
-    resolved by rows (:func:`sphehd.layout.interface_rows`)."""
+    resolved by rows: shells about a single circle or sphere
+    (:func:`sphehd.layout.sphere_rows`, mirror-symmetric about the symmetry sides through
+    its centre), rows along the level set of any other 2D shape
+    (:func:`sphehd.layout.interface_rows`); other 3D shapes sit on the lattice."""
     ps = _phase_shapes(shapes)
     domain.check()
     domain.check_spacing(dx)
     _check_shapes(domain, dx, ps)
     lo, hi = np.asarray(domain.lo, float), np.asarray(domain.hi, float)
     mirrors = domain.mirrors()
-    if len(ps) == 1 and isinstance(ps[0][1], Circle) and (domain.dim == 3 or mirrors):
+    if len(ps) == 1 and isinstance(ps[0][1], Circle):
         sph = ps[0][1]
         x, _ = sphere_rows(lo, hi, dx, sph.center, sph.R,
                            mirrors=[m for m in mirrors if

@@ -99,6 +99,10 @@ TIERS = {
         Run("tc_migration", "tc_migration", {"resolution": 32, "t_end": 0.03}, "U_over_Ur",
             ("net_force_resting",)),
         Run("ehd_tc", "ehd_tc", {"resolution": 32, "t_end": 0.05}, "D_field", ("D_field",)),
+        Run("hydrostatic_3d", "hydrostatic", {"dim": 3, "resolution": 12}, "p_l2_error",
+            ("p_l2_error",)),
+        Run("laplace_3d", "laplace", {"dim": 3, "symmetry": "octant", "resolution": 24,
+                                      "t_end": 0.2}, "dp", ("dp", "dp_l2", "area_drift")),
     ],
     "standard": [
         Run("poiseuille", "poiseuille", {"resolution": 40}),
@@ -124,6 +128,10 @@ TIERS = {
         Run("tc_migration", "tc_migration", {"resolution": 48}, "U_over_Ur", ("U_plateau",)),
         Run("ehd_tc", "ehd_tc", {"resolution": 40, "t_end": 1.0}, "D_field", ("D_field",)),
         Run("bubble_breakup", "bubble_breakup", {"resolution": 36}),
+        Run("hydrostatic_3d", "hydrostatic", {"dim": 3, "resolution": 16}, "p_l2_error"),
+        Run("poiseuille_3d", "poiseuille", {"dim": 3, "resolution": 20}),
+        Run("laplace_3d", "laplace", {"dim": 3, "symmetry": "octant", "resolution": 40},
+            "dp"),
     ],
     "full": [
         Run("poiseuille", "poiseuille", {"resolution": 40}),
@@ -151,6 +159,10 @@ TIERS = {
         Run("marangoni_static_128", "marangoni_static", {"resolution": 128}),
         Run("tc_migration_96", "tc_migration", {"resolution": 96}, "U_over_Ur"),
         Run("ehd_tc", "ehd_tc", {"resolution": 120}, "D_field"),
+        Run("hydrostatic_3d", "hydrostatic", {"dim": 3, "resolution": 16}, "p_l2_error"),
+        Run("poiseuille_3d", "poiseuille", {"dim": 3, "resolution": 20}),
+        Run("laplace_3d", "laplace", {"dim": 3, "symmetry": "octant", "resolution": 40},
+            "dp"),
     ],
 }
 
@@ -401,7 +413,9 @@ def _series_figure(run, series, folder):
         sel = ref[0] <= t_max * 1.02
         ax.plot(ref[0][sel], ref[1][sel], "k--", lw=0.9, label=ref[2])
     if run.case == "laplace":
-        ax.axhline(1.0, color="k", ls="--", lw=0.9, label="gamma/R")
+        three = run.params.get("dim", 2) == 3
+        ax.axhline(2.0 if three else 1.0, color="k", ls="--", lw=0.9,
+                   label="2 gamma/R" if three else "gamma/R")
     ax.set_xlabel(x)
     ax.set_ylabel(key)
     ax.legend(fontsize=7)

@@ -114,3 +114,40 @@ def test_3d_parameters_are_checked_before_the_run():
         run_case("laplace", {"dim": 3, "resolution": 25}, write=False, quiet=True)
     with pytest.raises(ConfigError, match="needs dim = 3"):
         run_case("laplace", {"symmetry": "octant"}, write=False, quiet=True)
+
+
+def test_quarter_box_reproduces_the_full_box_in_2d():
+    """SD1 in 2D on a quarter of its box (symmetry planes x = c and y = c, phi = 0 on the
+    latter) against the whole box at equal dx, laid out alike (shells) and on the same
+    time steps: D, D_moments and u_theta_45 agree within 1e-5 of their largest value to
+    t = 10 s (the solvers' tolerances; SPEC 13 asks 0.5 %)."""
+    from sphehd.cases import get_case
+    from sphehd.params import resolve
+    mod = get_case("ehd_drop")
+    runs = {}
+    for sym in ("none", "quarter"):
+        p = resolve(mod.Params, {"resolution": 32, "t_end": 10.0, "steady_stop": False,
+                                 "symmetry": sym})
+        sim = mod._build_symmetric(p, None)
+        sim.run()
+        runs[sym] = sim.series_arrays()
+    a, b = runs["none"], runs["quarter"]
+    assert np.array_equal(a["t"], b["t"])
+    for k in ("D", "D_moments", "u_theta_45"):
+        assert np.abs(a[k] - b[k]).max() < 1e-5 * np.abs(a[k]).max(), k
+    assert a["D"][-1] > 0.02
+
+
+@pytest.mark.parametrize("preset, sign", [("sd1", 1.0), ("sd4", -1.0)])
+def test_ehd_drop_3d_first_steps_deform_and_circulate_the_right_way(preset, sign):
+    """A sphere on an octant (a = 4 dx) in its first 4 s: SD1 (R > S) turns prolate with
+    the surface flowing from the equator to the poles, SD4 (R < S) oblate with the
+    reverse flow (Taylor 1966)."""
+    res = run_case("ehd_drop", {"preset": preset, "dim": 3, "symmetry": "octant",
+                                "resolution": 32, "t_end": 4.0, "steady_stop": False},
+                   write=False, quiet=True)
+    m = res["metrics"]
+    assert sign * m["D_moments"] > 0 and sign * m["D"] > 0
+    assert m["circulation"] == ("equator_to_pole" if sign > 0 else "pole_to_equator")
+    assert sign * m["u_theta_45"] < 0
+    assert abs(m["area_drift"]) < 0.01

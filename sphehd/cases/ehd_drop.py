@@ -270,7 +270,39 @@ def _is_pure_preset(p):
     return p.preset != "none" and not materials(p)[5]
 
 
+def tolerances_3d(p: Params):
+    """The sphere's rows (SPEC 13, issue 28), against Taylor's (1966) small-deformation
+    theory for creeping flow in an unbounded fluid: judged when Ca_E <= 0.3 and the
+    surface flow's Reynolds number rho_b |U_s| a / mu_b <= 1, at a = 10 dx (resolution
+    80 in the 8a box) or finer. D within 5 % of D_T at Ca_E <= 0.1 (10 % for R < S, the
+    oblate drops), within 10 % at Ca_E <= 0.3; u_theta_45 within 15 % of U_s at
+    Ca_E <= 0.1; the circulation's direction at any Ca_E."""
+    eps_d, cond_d, eps_b, cond_b, gamma, _ = materials(p)
+    S, R, M = ratios(p)
+    rows = []
+    if p.mode == "leaky" and p.E0 > 0 and abs(R - S) > 1e-3 * max(R, S):
+        rows.append(Tolerance("circulation", an.circulation_direction(S, R), "equals",
+                              None, general=True))
+    ca = an.ca_e(eps_b, p.E0, p.R_drop, gamma)
+    Us = an.surface_velocity_taylor_3d(eps_b, p.E0, p.R_drop, p.mu_b, S, R, M)
+    if p.E0 <= 0 or ca > 0.3 * (1 + 1e-9) or p.rho_b * abs(Us) * p.R_drop / p.mu_b > 1.0 \
+            or p.L_over_R < 8.0:
+        return rows
+    at = {"resolution": 10 * p.L_over_R, "dim": 3}
+    D_T = an.D_taylor_3d(S, R, M, ca)
+    small = ca <= 0.1 * (1 + 1e-9)
+    bound = (0.05 if R >= S else 0.10) if small else 0.10
+    rows.append(Tolerance("D", D_T, "relative", bound, at,
+                          f"Taylor 1966, Ca_E = {ca:.3g}", general=True))
+    if small and p.mode == "leaky" and Us != 0.0:
+        rows.append(Tolerance("u_theta_45", Us, "relative", 0.15, at,
+                              "Taylor 1966 surface velocity", general=True))
+    return rows
+
+
 def tolerances(p: Params):
+    if p.dim == 3:
+        return tolerances_3d(p)
     rows = []
     if _is_pure_preset(p) and p.E0 == 1.0:
         rows.append(Tolerance("D", D_BASILISK[p.preset], "relative", D_BOUND[p.preset],
