@@ -49,6 +49,8 @@ BENCH_CASES = {
     "laplace": {"rho_d": 100.0},          # two phases, density ratio 10
     "ehd_drop": {},                       # SD1: potential solve + PPE per step
     "tc_migration": {},                   # heat + Marangoni + PPE per step
+    # SD1 as a sphere on an octant of its box (3D): n particles at resolution 2 n^(1/3)
+    "ehd_drop_3d": {"case": "ehd_drop", "dim": 3, "symmetry": "octant"},
 }
 
 
@@ -67,10 +69,14 @@ def _peak_rss_bytes():
 
 
 def time_size(n_target, steps, repeats, case="taylor_green"):
-    mod = get_case(case)
-    res = max(16, int(round(np.sqrt(n_target))))
+    params = dict(BENCH_CASES[case])
+    mod = get_case(params.pop("case", case))
+    if params.get("dim", 2) == 3:
+        res = max(16, 2 * int(round(n_target ** (1 / 3))))
+    else:
+        res = max(16, int(round(np.sqrt(n_target))))
     rss0 = _rss_bytes()
-    sim = mod.build(resolve(mod.Params, {"resolution": res, **BENCH_CASES[case]}))
+    sim = mod.build(resolve(mod.Params, {"resolution": res, **params}))
     m = sim.model
     first = m.step()               # warm-up (compilation, AMG setup)
     per_step, stages, iters = [], [], []

@@ -245,6 +245,39 @@ def deformation_extent(model, axis=1, spacing=None):
     return float((A - B) / (A + B))
 
 
+def sphericity(model, spacing=None):
+    """Psi = pi^(1/3) (6 V)^(2/3) / A (Wadell; SPEC 13) of the drop: A the area of the
+    C = 0.5 iso-surface of the Shepard-interpolated colour on a grid of ``spacing``
+    (default dx/2) over the drop, by marching tetrahedra
+    (:func:`sphehd.isosurface.iso_surface_area`), and V the volume inside that surface
+    (each grid node's share from its signed distance to it); on a box with symmetry
+    planes the particles are unfolded across them first, so Psi is the whole drop's.
+    3D."""
+    from .isosurface import iso_surface_area
+    p = model.particles
+    spacing = spacing or model.dx / 2
+    mirrors = _mirrors(model)
+    lo, hi = drop_window(model, margin=3 * model.h)
+    for a, v in mirrors:
+        lo[a] = min(lo[a], 2 * v - hi[a])
+        hi[a] = max(hi[a], 2 * v - lo[a])
+    near = np.all((p.x > lo - 3 * model.h) & (p.x < hi + 3 * model.h), axis=1)
+    x, c = unfold(p.x[near], mirrors, ((p.phase[near] == 1).astype(float),))
+    axes = [np.arange(lo[d], hi[d] + 0.5 * spacing, spacing) for d in range(3)]
+    G = np.stack([g.ravel() for g in np.meshgrid(*axes, indexing="ij")], axis=1)
+    C = shepard_points(x, c[:, None], G, model.h, model.kind)[:, 0]
+    C = np.where(np.isnan(C), 0.0, C).reshape(tuple(len(a) for a in axes))
+    A = iso_surface_area(C, spacing, 0.5)
+    # the volume inside the same surface (the smoothing moves C = 0.5 inward by about
+    # h^2 / R on a sphere, so the particles' volume would overstate Psi): a node's share
+    # is its signed distance d = (C - 1/2) / |grad C| over the spacing, clipped to [0, 1]
+    g = np.stack(np.gradient(C, spacing), axis=0)
+    mag = np.sqrt((g**2).sum(axis=0))
+    d = np.where(mag > 0, (C - 0.5) / np.where(mag > 0, mag, 1.0), np.sign(C - 0.5) * np.inf)
+    V = float(np.clip(d / spacing + 0.5, 0.0, 1.0).sum()) * spacing**3
+    return float(np.pi ** (1 / 3) * (6 * V) ** (2 / 3) / A) if A > 0 else np.nan
+
+
 def deformation_rays(model, center, axis=1, step=None):
     """D = (A - B)/(A + B) from the radii at which the Shepard colour falls through 0.5
     along rays from ``center``: A the mean over the two rays along ``axis``, B over the

@@ -151,3 +151,23 @@ def test_ehd_drop_3d_first_steps_deform_and_circulate_the_right_way(preset, sign
     assert m["circulation"] == ("equator_to_pole" if sign > 0 else "pole_to_equator")
     assert sign * m["u_theta_45"] < 0
     assert abs(m["area_drift"]) < 0.01
+
+
+def test_hysing_3d_quarter_bubble_rises():
+    """Adelsberger et al.'s 3D bubble on a quarter of its box (h = 1/16, t = 0.3): it
+    rises, keeps its volume within 2 %, and its sphericity starts within 2 % of 1 (a
+    sphere) and falls as it deforms."""
+    m = run_case("hysing", {"dim": 3, "symmetry": "quarter", "resolution": 16,
+                            "t_end": 0.3}, write=False, quiet=True)["metrics"]
+    assert 0.1 < m["rise_velocity_max"] < 0.5
+    assert m["centroid_y_final"] > 0.5
+    assert abs(m["area_drift"]) < 0.02
+    assert abs(m["sphericity_initial"] - 1.0) < 0.02
+    assert m["sphericity_min"] < m["sphericity_initial"]
+
+
+def test_tc_migration_3d_moves_toward_the_hot_wall():
+    m = run_case("tc_migration", {"dim": 3, "symmetry": "quarter", "resolution": 16,
+                                  "t_end": 0.006}, write=False, quiet=True)["metrics"]
+    assert m["direction"] == "toward_hot"
+    assert m["U_max"] > 0

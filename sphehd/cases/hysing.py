@@ -11,6 +11,16 @@ t = 1.90, rise velocity maximum 0.2417 at t = 0.92, centroid y(3) = 1.0813; test
 The circularity is recorded every 0.01 and its minimum is taken of the series smoothed
 over a centred 0.05 window (SPEC 7; ``circularity_min_raw`` is the raw minimum).
 
+``dim = 3``: test case 1 of Adelsberger et al. (2014, WCCM XI; SPEC 13): box
+[0, 1] x [0, 2] x [0, 1], bubble r = 0.25 at (0.5, 0.5, 0.5), test case 1's fluids, no-slip
+on all six walls; references (NaSt3D / DROPS) V_max 0.3587 / 0.3570 at t = 0.885 / 0.888,
+sphericity minimum 0.9596 / 0.958-0.961, y_c(3) 1.4681 / 1.4710. ``symmetry = quarter``
+runs x, z >= 0.5 (the two vertical mid-planes). The series column ``circularity`` is then
+the sphericity Psi = pi^(1/3) (6 V)^(2/3) / A, with A the area of the colour's C = 0.5
+iso-surface (:func:`sphehd.diagnostics.sphericity`); ``sphericity_min`` is the minimum
+of the series smoothed over 0.05 as in 2D, ``sphericity_initial`` its value at t = 0
+(1 for the sphere in theory).
+
 Tolerances (test case 1):
 
 {TOLERANCES}
@@ -24,9 +34,11 @@ import numpy as np
 from .. import diagnostics as dg
 from .. import problem as pb
 from ..materials import Fluid
-from ..params import param
+from ..layout import Sphere
+from ..params import ConfigError, param
 from ..simulation import Simulation
-from ._common import HIGH_DENSITY_RATIO, Tolerance, drop_particles, tolerance_table_doc
+from ._common import (HIGH_DENSITY_RATIO, Tolerance, drop_particles, symmetric_domain,
+                      symmetry_axes, tolerance_table_doc)
 
 NAME = "hysing"
 REFERENCE_LENGTH = "box width"
@@ -43,6 +55,21 @@ class Params:
     t_end: float = param(3.0, unit="s", low=0.0, low_open=True, doc="end time")
     record_dt: float = param(0.01, unit="s", low=0.0, low_open=True,
                              doc="interval of the series (centroid, velocity, circularity)")
+    dim: int = param(2, low=2, high=3, doc="dimensions (3: Adelsberger et al. 2014)")
+    symmetry: str = param("none", choices=("none", "half", "quarter"),
+                          doc="vertical symmetry planes through the bubble: half (x = 0.5),"
+                              " quarter (3D: x = 0.5 and z = 0.5)")
+
+    def validate(self):
+        if self.symmetry == "quarter" and self.dim != 3:
+            raise ConfigError("parameter 'symmetry' = 'quarter' needs dim = 3 (in 2D the "
+                              "bubble has one vertical symmetry plane; use half)")
+        if self.symmetry != "none" and self.resolution % 2:
+            raise ConfigError(f"parameter 'resolution' = {self.resolution}: with symmetry "
+                              f"{self.symmetry!r} it must be even")
+        if self.dim == 3 and self.test_case != 1:
+            raise ConfigError("parameter 'test_case' = 2 needs dim = 2 (the 3D benchmark "
+                              "is test case 1)")
 
 
 #: the benchmark's values hold for test case 1 at h = 1/80 over t in [0, 3]
@@ -68,12 +95,26 @@ TOLERANCES_TC2 = [
               "benchmark groups 1.1249-1.1380"),
     Tolerance("area_drift", 0.0, "absolute", 0.005, TC2_AT),
 ]
+#: the 3D test case 1 (Adelsberger et al. 2014, NaSt3D and DROPS; SPEC 13) at h = 1/32
+TC1_3D_AT = {"test_case": 1, "resolution": 32, "t_end": 3.0, "dim": 3}
+TOLERANCES_3D = [
+    Tolerance("rise_velocity_max", 0.3580, "relative", 0.02, TC1_3D_AT,
+              "NaSt3D 0.3587, DROPS 0.3570"),
+    Tolerance("centroid_y_final", 1.4696, "relative", 0.02, TC1_3D_AT,
+              "NaSt3D 1.4681, DROPS 1.4710"),
+    Tolerance("sphericity_min", 0.9590, "relative", 0.02, TC1_3D_AT,
+              "NaSt3D 0.9596, DROPS 0.958-0.961"),
+    Tolerance("area_drift", 0.0, "absolute", 0.01, TC1_3D_AT, "volume drift"),
+]
 __doc__ = __doc__.format(TOLERANCES=tolerance_table_doc(TOLERANCES) + "\n\nTest case 2:\n\n"
-                         + tolerance_table_doc(TOLERANCES_TC2))
+                         + tolerance_table_doc(TOLERANCES_TC2) + "\n\n3D test case 1:\n\n"
+                         + tolerance_table_doc(TOLERANCES_3D))
 
 
 def tolerances(p: Params):
     """The rows of the test case the run is."""
+    if p.dim == 3:
+        return TOLERANCES_3D
     return TOLERANCES if p.test_case == 1 else TOLERANCES_TC2
 
 
@@ -88,18 +129,28 @@ def dimensionless(p: Params) -> dict:
 def build(p: Params, numerics=None) -> Simulation:
     c = CASES[p.test_case]
     dx = 1.0 / p.resolution
-    center = np.array([0.5, 0.5])
-    parts = drop_particles((0.0, 0.0), (1.0, 2.0), dx, center, 0.25)
-    domain = pb.Domain((0.0, 0.0), (1.0, 2.0), {"x-": "free_slip", "x+": "free_slip"})
     fluids = [Fluid(rho=c["rho_b"], mu=c["mu_b"]), Fluid(rho=c["rho_d"], mu=c["mu_d"])]
+    if p.dim == 3 or p.symmetry != "none":
+        center = np.array([0.5, 0.5, 0.5][:p.dim])
+        hi = (1.0, 2.0, 1.0)[:p.dim]
+        sides = {} if p.dim == 3 else {"x-": "free_slip", "x+": "free_slip"}
+        domain = symmetric_domain((0.0,) * p.dim, hi, center,
+                                  symmetry_axes(p.dim, p.symmetry), sides)
+        place = {"shapes": [Sphere(tuple(center), 0.25)]}
+    else:
+        center = np.array([0.5, 0.5])
+        domain = pb.Domain((0.0, 0.0), (1.0, 2.0), {"x-": "free_slip", "x+": "free_slip"})
+        place = {"layout": drop_particles((0.0, 0.0), (1.0, 2.0), dx, center, 0.25)}
+    shape = dg.sphericity if p.dim == 3 else dg.circularity
 
     def rec(s):
         m = s.model
         return {"centroid_y": dg.centroid(m)[1], "rise_velocity": dg.mean_velocity(m)[1],
-                "circularity": dg.circularity(m),
+                "circularity": shape(m),
                 "area_drift": dg.area(m) / s.case_data["area0"] - 1.0}
-    sim = pb.build(domain, dx, fluids, p.t_end, layout=parts,
-                   physics=["surface_tension", "gravity"], gamma=c["gamma"], g=(0.0, -0.98),
+    sim = pb.build(domain, dx, fluids, p.t_end, **place,
+                   physics=["surface_tension", "gravity"], gamma=c["gamma"],
+                   g=(0.0, -0.98, 0.0)[:p.dim],
                    numerics=numerics, params=p, record=(rec,), record_dt=p.record_dt)
     sim.case_data["area0"] = dg.area(sim.model)
     return sim
@@ -141,7 +192,13 @@ def measure(sim) -> dict:
     iv = int(np.argmax(s["rise_velocity"]))
     cs = smooth(t, s["circularity"])
     ic = int(np.nanargmin(cs))
-    return {"rise_velocity_max": float(s["rise_velocity"][iv]),
+    out = {}
+    if sim.params.dim == 3:
+        ps = smooth(t, s["circularity"])
+        k = int(np.nanargmin(ps))
+        out = {"sphericity_min": float(ps[k]), "t_sphericity_min": float(t[k]),
+               "sphericity_initial": float(s["circularity"][0])}
+    return {**out, "rise_velocity_max": float(s["rise_velocity"][iv]),
             "t_rise_velocity_max": float(t[iv]),
             "circularity_min": float(cs[ic]), "t_circularity_min": float(t[ic]),
             "circularity_min_raw": float(np.nanmin(s["circularity"])),

@@ -9,6 +9,12 @@ bottom, no gravity, t to ``t_end`` (2 t_r). U_r = -gamma_T |grad T| a / mu_b = 0
 t_r = a / U_r = 0.06 s, Re = Ma = 0.72. Reference length: the box side (``resolution``
 particles across it; a/dx = resolution / B).
 
+``dim = 3``: a sphere in the cube of side B a, the same walls (z sides free-slip and
+insulated like x), against the Young-Goldstein-Block velocity U_YGB = 2 U_r / ((2 + 3
+mu_r)(2 + k_r)) (creeping flow, no convection, unbounded; SPEC 13), metric
+``U_over_U_YGB``; ``symmetry = quarter`` runs the quarter x, z >= 0 (the planes that hold
+the gradient).
+
 Terms: heat conduction (explicit, or implicit with ``heat_implicit = true``), viscosity,
 normal capillary force with gamma(T), Marangoni force; SPEC 5's order.
 
@@ -38,7 +44,9 @@ from .. import problem as pb
 from ..materials import Fluid
 from ..params import ConfigError, param
 from ..simulation import Simulation
-from ._common import SLOW_FLOW_SHIFT, SLOW_FLOW_SHIFT_REASON, Tolerance, drop_particles, tolerance_table_doc
+from ..layout import Sphere
+from ._common import (SLOW_FLOW_SHIFT, SLOW_FLOW_SHIFT_REASON, Tolerance, drop_particles,
+                      symmetric_domain, symmetry_axes, tolerance_table_doc)
 
 NAME = "tc_migration"
 REFERENCE_LENGTH = "box side"
@@ -57,6 +65,10 @@ class Params:
                            doc="d gamma / dT (< 0: U_r = -gamma_T |grad T| a / mu_b)")
     T0: float = param(290.0, unit="K", doc="reference temperature of gamma")
     t_end: float = param(0.12, unit="s", low=0.0, low_open=True, doc="end time (2 t_r)")
+    dim: int = param(2, low=2, high=3, doc="dimensions (3: a sphere in a cube)")
+    symmetry: str = param("none", choices=("none", "half", "quarter"),
+                          doc="symmetry planes through the drop's centre that hold the "
+                              "gradient: half (x = 0), quarter (3D: x = 0 and z = 0)")
 
     def validate(self):
         t_hot = self.T_center + self.gradT * self.box_over_a * self.a / 2
@@ -66,6 +78,12 @@ class Params:
             raise ConfigError(f"gamma0 = {self.gamma0!r}, gamma_T = {self.gamma_T!r}, "
                               f"T0 = {self.T0!r}: the surface tension would reach {gmin:.3g} "
                               "N/m in the box; it must stay > 0")
+        if self.symmetry == "quarter" and self.dim != 3:
+            raise ConfigError("parameter 'symmetry' = 'quarter' needs dim = 3 (in 2D the "
+                              "plane y = 0 is normal to the gradient; use half)")
+        if self.symmetry != "none" and self.resolution % 2:
+            raise ConfigError(f"parameter 'resolution' = {self.resolution}: with symmetry "
+                              f"{self.symmetry!r} it must be even")
         if self.resolution / self.box_over_a < 4:
             raise ConfigError("parameter 'resolution': the drop radius must span at least 4 "
                               f"particles (resolution / box_over_a = "
@@ -83,7 +101,17 @@ TOLERANCES = [
     Tolerance("net_force_resting", 0.0, "max", 0.005, {"resolution": 96},
               "at the resolution of the plateau's bound"),
 ]
-__doc__ = __doc__.format(TOLERANCES=tolerance_table_doc(TOLERANCES))
+TOLERANCES_3D = [
+    Tolerance("direction", "toward_hot", "equals", None, {"t_end": 0.03, "dim": 3}),
+]
+__doc__ = __doc__.format(TOLERANCES=tolerance_table_doc(TOLERANCES + TOLERANCES_3D))
+
+
+def tolerances(p: Params):
+    """The rows of this run's dimension (the 2D plateau's bound is stated for the square
+    box; the 3D migration speed is compared with U_YGB through two box sizes, which no
+    single run can judge)."""
+    return TOLERANCES_3D if p.dim == 3 else TOLERANCES
 
 
 def scales(p: Params):
@@ -91,11 +119,17 @@ def scales(p: Params):
     return U_r, p.a / U_r
 
 
+def u_ygb(mu_r, k_r):
+    """U / U_r of the Young-Goldstein-Block (1959) sphere: 2 / ((2 + 3 mu_r)(2 + k_r))."""
+    return 2.0 / ((2.0 + 3.0 * mu_r) * (2.0 + k_r))
+
+
 def dimensionless(p: Params) -> dict:
     U_r, t_r = scales(p)
     return {"U_r": U_r, "t_r": t_r, "Re": BULK.rho * U_r * p.a / BULK.mu,
             "Ma": U_r * p.a / (BULK.k / (BULK.rho * BULK.cp)),
-            "U_over_Ur_unbounded_2d": an.tc_migration_2d(DROP.mu / BULK.mu, DROP.k / BULK.k)}
+            "U_over_Ur_unbounded_2d": an.tc_migration_2d(DROP.mu / BULK.mu, DROP.k / BULK.k),
+            "U_over_Ur_ygb_3d": u_ygb(DROP.mu / BULK.mu, DROP.k / BULK.k)}
 
 
 def numerics_overrides(p: Params) -> dict:
@@ -110,11 +144,20 @@ the rear of the drop roughened and U/U_r fell from 0.137 to -0.04 after t = 1.4 
 def build(p: Params, numerics=None) -> Simulation:
     Lb = p.box_over_a * p.a
     dx = Lb / p.resolution
-    lo, hi = (-Lb / 2, -Lb / 2), (Lb / 2, Lb / 2)
-    parts = drop_particles(lo, hi, dx, np.zeros(2), p.a)
-    domain = pb.Domain(lo, hi, {"x-": "free_slip", "x+": "free_slip",
-                                "y-": pb.Side(temperature=p.T_center - p.gradT * Lb / 2),
-                                "y+": pb.Side(temperature=p.T_center + p.gradT * Lb / 2)})
+    lo, hi = (-Lb / 2,) * p.dim, (Lb / 2,) * p.dim
+    sides = {"x-": "free_slip", "x+": "free_slip",
+             "y-": pb.Side(temperature=p.T_center - p.gradT * Lb / 2),
+             "y+": pb.Side(temperature=p.T_center + p.gradT * Lb / 2)}
+    if p.dim == 3:
+        sides.update({"z-": "free_slip", "z+": "free_slip"})
+    symmetric = p.dim == 3 or p.symmetry != "none"
+    if symmetric:
+        axes = symmetry_axes(p.dim, p.symmetry)
+        domain = symmetric_domain(lo, hi, np.zeros(p.dim), axes, sides)
+        place = {"shapes": [Sphere((0.0,) * p.dim, p.a)]}
+    else:
+        domain = pb.Domain(lo, hi, sides)
+        place = {"layout": drop_particles(lo, hi, dx, np.zeros(2), p.a)}
     U_r, t_r = scales(p)
 
     def rec(s):
@@ -124,7 +167,7 @@ def build(p: Params, numerics=None) -> Simulation:
                 "centroid_y": dg.centroid(m)[1],
                 "area_drift": dg.area(m) / s.case_data["area0"] - 1.0,
                 "max_speed": dg.max_speed(m)}
-    sim = pb.build(domain, dx, [BULK, DROP], p.t_end, layout=parts,
+    sim = pb.build(domain, dx, [BULK, DROP], p.t_end, **place,
                    physics=["surface_tension", "heat"], gamma=p.gamma0, gamma_T=p.gamma_T,
                    T0=p.T0, initial={"T": lambda x: p.T_center + p.gradT * x[:, 1]},
                    numerics=numerics, params=p, record=(rec,), record_dt=0.01 * t_r)
@@ -144,6 +187,14 @@ def resting_force(model, st, mar, p):
     V = model.particles.vol
     area = float(np.prod(model.box.length))
     F = (f * V[:, None]).sum(axis=0) * area / V.sum()
+    if model.dim == 3:
+        # the whole drop's force: the mirror images double the components along the
+        # planes and cancel those across them; scale |gamma_T dT/dy| 4 pi a^2
+        k = len(model.box.mirrors())
+        F = F * 2**k
+        for a, _ in model.box.mirrors():
+            F[a] = 0.0
+        return float(np.linalg.norm(F) / (abs(p.gamma_T * p.gradT) * 4 * np.pi * p.a**2))
     return float(np.linalg.norm(F) / (abs(p.gamma_T * p.gradT) * 2 * np.pi * p.a))
 
 
@@ -166,4 +217,8 @@ def measure(sim) -> dict:
            "area_drift": float(s["area_drift"][-1]),
            "net_force_resting": sim.case_data["net_force_resting"],
            "t_over_tr_reached": float(tt[-1])}
+    if sim.params.dim == 3:
+        ygb = u_ygb(DROP.mu / BULK.mu, DROP.k / BULK.k)
+        out["U_over_U_YGB"] = out["U_plateau"] / ygb
+        out["U_YGB"] = ygb
     return out
