@@ -36,24 +36,24 @@ def interface_rows(x, phase, dx):
     return drop[np.diff(ptr) > 0]
 
 
-def main():
+def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0].replace("\n", " "))
     ap.add_argument("--resolution", type=int, default=40,
                     help="particles across the whole box side (a = resolution / 8 dx)")
     ap.add_argument("--t-end", type=float, default=60.0)
     ap.add_argument("--runs", nargs=2, metavar=("RUN_3D", "RUN_2D"),
                     help="finished run folders to plot instead of running")
+    ap.add_argument("--runs-dir", default="runs", help="where the two runs go")
     ap.add_argument("--out", default="ehd_drop_3d.png")
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
     if args.runs:
         r3, r2 = (sphehd.load(r) for r in args.runs)
     else:
         common = dict(PARAMS, resolution=args.resolution, t_end=args.t_end)
-        out = Path("runs")
-        sphehd.run("ehd_drop", out=out / f"ehd_drop_3d-{args.resolution}", quiet=False,
-                   dim=3, symmetry="octant", **common)
-        sphehd.run("ehd_drop", out=out / f"ehd_drop_2d-{args.resolution}", quiet=False,
-                   **common)
+        out = Path(args.runs_dir)
+        sphehd.run("ehd_drop", out=out / f"ehd_drop_3d-{args.resolution}", dim=3,
+                   symmetry="octant", **common)
+        sphehd.run("ehd_drop", out=out / f"ehd_drop_2d-{args.resolution}", **common)
         r3 = sphehd.load(out / f"ehd_drop_3d-{args.resolution}")
         r2 = sphehd.load(out / f"ehd_drop_2d-{args.resolution}")
     m3, m2 = r3["metrics"], r2["metrics"]

@@ -102,3 +102,16 @@ def test_imposed_normal_traction_deforms_the_drop_not_the_gap(tmp_path):
     assert Dmax == pytest.approx(theory, rel=0.10)
     gap = {k: b - d for k, (d, b) in rings.items()}
     assert abs(gap["equator"] - gap["pole"]) < 0.05
+
+
+def test_ehd_drop_3d_example_small(tmp_path):
+    """The 3D example runs its two drops (3D octant and 2D) at a small size and draws
+    the figure."""
+    sys.path.insert(0, str(ROOT / "examples"))
+    import ehd_drop_3d
+    png = tmp_path / "d3.png"
+    ehd_drop_3d.main(["--resolution", "32", "--t-end", "3", "--runs-dir",
+                      str(tmp_path / "runs"), "--out", str(png)])
+    assert png.stat().st_size > 10000
+    met = json.loads((tmp_path / "runs" / "ehd_drop_3d-32" / "metrics.json").read_text())
+    assert met["params"]["dim"] == 3 and met["status"] == "ok"
