@@ -435,19 +435,93 @@ def deformation_moments(model, axis=1):
     return float(sign * D), float(np.arctan2(long_axis[1], long_axis[0]))
 
 
+def _components(x, dx):
+    """Labels of the connected regions of the points ``x`` (neighbour graph within
+    1.5 dx) and the size of each region."""
+    from scipy.sparse.csgraph import connected_components
+    import scipy.sparse as sp
+    ptr, col = neighbors_of_points(x, x, 1.5 * dx)
+    G = sp.csr_matrix((np.ones(len(col)), col, ptr), shape=(x.shape[0], x.shape[0]))
+    _, labels = connected_components(G, directed=False)
+    return labels, np.bincount(labels)
+
+
 def count_fragments(model, min_particles=5):
     """Connected regions of drop particles (neighbour graph within 1.5 dx) with at least
     ``min_particles`` particles."""
-    from scipy.sparse.csgraph import connected_components
     x = unfold(model.particles.x[drop_mask(model)], _mirrors(model))[0]
     if x.shape[0] == 0:
         return 0
-    import scipy.sparse as sp
-    ptr, col = neighbors_of_points(x, x, 1.5 * model.dx)
-    G = sp.csr_matrix((np.ones(len(col)), col, ptr), shape=(x.shape[0], x.shape[0]))
-    ncomp, labels = connected_components(G, directed=False)
-    sizes = np.bincount(labels)
-    return int(np.sum(sizes >= min_particles))
+    return int(np.sum(_components(x, model.dx)[1] >= min_particles))
+
+
+def drops(model, min_particles=5, axis=-1):
+    """Each connected drop (as :func:`count_fragments` finds them, unfolded across the
+    symmetry planes): a list of dicts with ``volume`` (area in 2D), ``centroid`` and
+    ``velocity`` (volume-weighted means), ordered by the centroid's coordinate along
+    ``axis`` from the largest (the highest drop first for the default, the last axis)."""
+    x, vol, u = _drop(model, with_v=True)
+    if x.shape[0] == 0:
+        return []
+    labels, sizes = _components(x, model.dx)
+    out = []
+    for k in np.flatnonzero(sizes >= min_particles):
+        sel = labels == k
+        w = vol[sel]
+        out.append({"volume": float(w.sum()),
+                    "centroid": (x[sel] * w[:, None]).sum(axis=0) / w.sum(),
+                    "velocity": (u[sel] * w[:, None]).sum(axis=0) / w.sum()})
+    out.sort(key=lambda d: -d["centroid"][axis])
+    return out
+
+
+#: named fields for :func:`sample` and :func:`line_profile`: the pressure, velocity,
+#: speed and colour (1 in phase 1) of every run, and the particles' extra fields where
+#: a physics carries them (T: heat conduction; phi, E, q: EHD)
+FIELDS = ("p", "v", "speed", "C", "T", "phi", "E", "q")
+
+
+def particle_field(model, name):
+    """The particles' values of the field ``name`` (one of :data:`FIELDS`), (n,) or
+    (n, dim)."""
+    p = model.particles
+    if name == "p":
+        return p.p
+    if name == "v":
+        return p.v
+    if name == "speed":
+        return np.sqrt((p.v**2).sum(axis=1))
+    if name == "C":
+        return (p.phase == 1).astype(float)
+    if name in p.fields:
+        return p.fields[name]
+    if name in FIELDS:
+        raise ValueError(f"field {name!r}: this run carries no {name!r} (its physics "
+                         f"does not; it has {sorted(p.fields) or 'no extra fields'})")
+    raise ValueError(f"field {name!r} not in {FIELDS}")
+
+
+def sample(model, points, field="p"):
+    """Shepard average of the particle field ``field`` (:data:`FIELDS`) at ``points``
+    (m, dim): (m,) or (m, dim); NaN where no particle is within the kernel's reach."""
+    return _shepard_field(model, np.atleast_2d(np.asarray(points, float)),
+                                particle_field(model, field))
+
+
+def _shepard_field(model, points, values):
+    values = np.asarray(values, float)
+    flat = np.ascontiguousarray(values.reshape(values.shape[0], -1))
+    out = shepard_points(model.particles.x, flat, points, model.h, model.kind)
+    return out.reshape((points.shape[0],) + values.shape[1:])
+
+
+def line_profile(model, start, end, n=50, field="p"):
+    """The field ``field`` at ``n`` equally spaced points from ``start`` to ``end``
+    (both included): the distance along the line (n,) and the values (n,) or (n, dim)."""
+    a, b = np.asarray(start, float), np.asarray(end, float)
+    s = np.linspace(0.0, 1.0, int(n))
+    pts = a[None, :] + s[:, None] * (b - a)[None, :]
+    return s * float(np.linalg.norm(b - a)), sample(model, pts, field)
 
 
 def star_curve(pts, modes):

@@ -241,11 +241,127 @@ def particles(domain: Domain, dx: float, shapes=()):
                      id=np.arange(len(x)))
 
 
-def _recorder(names, drop_phases):
+def _field_needs(field):
+    """The physics a field of :data:`sphehd.diagnostics.FIELDS` needs (None: any run)."""
+    return {"T": ("heat",), "phi": ("ehd", "ehd_perfect"), "E": ("ehd", "ehd_perfect"),
+            "q": ("ehd",)}.get(field)
+
+
+@dataclass(frozen=True)
+class Probe:
+    """A recorder: the field ``field`` (:data:`sphehd.diagnostics.FIELDS`) at ``point``,
+    Shepard-averaged over the particles within the kernel's reach, into the series column
+    ``name`` (``name_x``, ``name_y``, ... for the velocity and the field)."""
+    point: tuple
+    field: str = "p"
+    name: str = ""
+
+    def column(self):
+        return self.name or f"probe_{self.field}"
+
+    def check(self, domain, physics):
+        _check_field(f"record: Probe {self.column()!r}", self.field, physics)
+        _check_point(f"record: Probe {self.column()!r}", self.point, domain)
+
+    def __call__(self, sim):
+        val = dg.sample(sim.model, [self.point], self.field)[0]
+        return _columns(self.column(), val)
+
+
+@dataclass(frozen=True)
+class Profile:
+    """A recorder: the field ``field`` at ``n`` equally spaced points from ``start`` to
+    ``end`` into the series columns ``name_000`` ... (the distance of point k along the
+    line is ``distances()[k]``; vector fields give ``name_000_x`` ...)."""
+    start: tuple
+    end: tuple
+    n: int = 50
+    field: str = "p"
+    name: str = ""
+
+    def column(self):
+        return self.name or f"line_{self.field}"
+
+    def distances(self):
+        d = float(np.linalg.norm(np.subtract(self.end, self.start)))
+        return np.linspace(0.0, d, int(self.n))
+
+    def check(self, domain, physics):
+        what = f"record: Profile {self.column()!r}"
+        if int(self.n) < 2:
+            raise ConfigError(f"{what}: n = {self.n!r} must be >= 2 (points on the line)")
+        _check_field(what, self.field, physics)
+        _check_point(what + " start", self.start, domain)
+        _check_point(what + " end", self.end, domain)
+
+    def __call__(self, sim):
+        _, vals = dg.line_profile(sim.model, self.start, self.end, self.n, self.field)
+        row = {}
+        for k, v in enumerate(vals):
+            row.update(_columns(f"{self.column()}_{k:03d}", v))
+        return row
+
+
+@dataclass(frozen=True)
+class Drops:
+    """A recorder: the volume (area in 2D), centroid and velocity of each connected drop
+    (:func:`sphehd.diagnostics.drops`), the highest first, as ``drop1_volume``,
+    ``drop1_x``, ``drop1_y``, ``drop1_vy``, ... for up to ``n`` drops (NaN where fewer
+    exist), and ``drop_count``."""
+    n: int = 2
+
+    def check(self, domain, physics):
+        if int(self.n) < 1:
+            raise ConfigError(f"record: Drops n = {self.n!r} must be >= 1")
+
+    def __call__(self, sim):
+        found = dg.drops(sim.model)
+        dim = sim.model.dim
+        row = {"drop_count": len(found)}
+        for k in range(int(self.n)):
+            d = found[k] if k < len(found) else None
+            row[f"drop{k + 1}_volume"] = d["volume"] if d else np.nan
+            for a in range(dim):
+                row[f"drop{k + 1}_{'xyz'[a]}"] = d["centroid"][a] if d else np.nan
+                row[f"drop{k + 1}_v{'xyz'[a]}"] = d["velocity"][a] if d else np.nan
+        return row
+
+
+def _columns(name, val):
+    val = np.asarray(val, float)
+    if val.ndim == 0:
+        return {name: float(val)}
+    return {f"{name}_{'xyz'[a]}": float(val[a]) for a in range(val.shape[0])}
+
+
+def _check_field(what, field, physics):
+    if field not in dg.FIELDS:
+        raise ConfigError(f"{what}: field {field!r} not in {dg.FIELDS}")
+    need = _field_needs(field)
+    if need and not any(n in physics for n in need):
+        raise ConfigError(f"{what}: field {field!r} needs physics {' or '.join(need)!r}")
+
+
+def _check_point(what, point, domain):
+    x = np.asarray(point, float)
+    lo, hi = np.asarray(domain.lo, float), np.asarray(domain.hi, float)
+    if x.shape != lo.shape:
+        raise ConfigError(f"{what}: point {tuple(point)!r} needs {lo.size} coordinates")
+    if np.any(x < lo) or np.any(x > hi):
+        raise ConfigError(f"{what}: point {tuple(point)!r} is outside the box "
+                          f"{tuple(lo)} - {tuple(hi)}")
+
+
+def _check_record(names, domain, physics):
     for n in names:
-        if not callable(n) and n not in RECORDERS:
-            raise ConfigError(f"record: {n!r} not in {RECORDERS} (or a function of the "
-                              "simulation returning a dict)")
+        if hasattr(n, "check"):
+            n.check(domain, physics)
+        elif not callable(n) and n not in RECORDERS:
+            raise ConfigError(f"record: {n!r} not in {RECORDERS}, a Probe, Profile or "
+                              "Drops, or a function of the simulation returning a dict")
+
+
+def _recorder(names, drop_phases):
     extra = [n for n in names if callable(n)]
 
     def rec(s):
@@ -322,6 +438,7 @@ def build(domain: Domain, dx: float, phases, t_end: float, shapes=(), physics=()
                           "the phase in the shapes)")
     _check_fluids(phases, physics)
     two_phase = len(phases) == 2
+    _check_record(tuple(record or ()), domain, physics)
     ps = _phase_shapes(shapes)
     if layout is not None:
         if ps:

@@ -115,3 +115,15 @@ def test_ehd_drop_3d_example_small(tmp_path):
     assert png.stat().st_size > 10000
     met = json.loads((tmp_path / "runs" / "ehd_drop_3d-32" / "metrics.json").read_text())
     assert met["params"]["dim"] == 3 and met["status"] == "ok"
+
+
+def test_user_problems_figure_small(tmp_path):
+    """The three problem files run at small sizes and the figure is drawn."""
+    sys.path.insert(0, str(ROOT / "examples"))
+    import user_problems
+    png = tmp_path / "up.png"
+    user_problems.main(["--small", "--runs-dir", str(tmp_path / "runs"), "--out", str(png)])
+    assert png.stat().st_size > 10000
+    for name in user_problems.NAMES:
+        met = json.loads((tmp_path / "runs" / name / "metrics.json").read_text())
+        assert met["status"] == "ok"

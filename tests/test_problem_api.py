@@ -98,3 +98,48 @@ def test_marangoni_needs_its_reference_temperature():
         pb.build(box, DX, [hot, hot], 0.05, shapes=Circle((4.0, 4.0), 1.5),
                  physics=["surface_tension", "heat"], gamma=1.0, gamma_T=-0.1,
                  initial={"T": lambda x: x[:, 1]})
+
+
+def test_probe_and_profile_record_the_hydrostatic_pressure():
+    """A water column at rest: the probe at mid-height equals the profile's middle
+    point, and the profile's slope is -rho g (hydrostatics, 2 %)."""
+    water = Fluid(rho=1000.0, mu=1.0)
+    box = pb.Domain((0.0, 0.0), (1.0, 1.0))
+    line = pb.Profile((0.5, 0.2), (0.5, 0.8), n=7, field="p")
+    sim = pb.build(box, 1.0 / 20, [water], 0.02, physics=["gravity"],
+                   record=(pb.Probe((0.5, 0.5), "p", name="p_mid"), line,
+                           pb.Probe((0.5, 0.5), "v")), record_every=1)
+    sim.run()
+    s = sim.series_arrays()
+    prof = np.array([s[f"line_p_{k:03d}"][-1] for k in range(7)])
+    slope = np.polyfit(0.2 + line.distances(), prof, 1)[0]
+    assert slope == pytest.approx(-1000.0 * 9.81, rel=0.02)
+    assert s["p_mid"][-1] == pytest.approx(prof[3], rel=1e-9)
+    assert {"probe_v_x", "probe_v_y"} <= set(s)
+
+
+def test_drops_records_each_drop_highest_first():
+    two = Circle((4.0, 2.5), 1.0) | Circle((4.0, 5.5), 0.8)
+    sim = build(shapes=two, t_end=0.05, record=(pb.Drops(3),), record_every=1)
+    sim.run()
+    s = sim.series_arrays()
+    assert s["drop_count"][-1] == 2
+    assert s["drop1_y"][-1] == pytest.approx(5.5, abs=0.05)
+    assert s["drop2_y"][-1] == pytest.approx(2.5, abs=0.05)
+    assert s["drop1_volume"][-1] == pytest.approx(np.pi * 0.64, rel=0.03)
+    assert s["drop2_volume"][-1] == pytest.approx(np.pi, rel=0.03)
+    assert np.isnan(s["drop3_y"][-1])
+
+
+@pytest.mark.parametrize("rec, match", [
+    (pb.Probe((4.0, 4.0), "T"), "field 'T' needs physics 'heat'"),
+    (pb.Probe((4.0, 4.0), "pressure"), "field 'pressure' not in"),
+    (pb.Probe((9.0, 4.0)), r"point \(9.0, 4.0\) is outside the box"),
+    (pb.Probe((4.0, 4.0, 1.0)), "needs 2 coordinates"),
+    (pb.Profile((0.0, 0.0), (8.0, 8.0), n=1), "n = 1 must be >= 2"),
+    (pb.Drops(0), "Drops n = 0 must be >= 1"),
+    ("speed_max", "'speed_max' not in"),
+])
+def test_recorder_errors_name_the_item(rec, match):
+    with pytest.raises(ConfigError, match=match):
+        build(record=(rec,))

@@ -138,7 +138,8 @@ def test_the_two_drops_example_runs_small_and_the_drops_approach(tmp_path):
     from sphehd.runner import run_case
     out = tmp_path / "two"
     res = run_case(str(ROOT / "examples" / "problems" / "two_drops.py"),
-                   {"resolution": 24, "t_end": 1.0}, out=out, quiet=True)
+                   {"resolution": 24, "t_end": 1.0, "E0": 1.5}, out=out,
+                   quiet=True)
     assert res["status"] == "ok"
     s = res["_sim"].series_arrays()
     assert s["drop_count"][0] == 2
@@ -164,3 +165,28 @@ def test_sphehd_run_takes_a_builtin_case_module(tmp_path):
     from sphehd.cases import hydrostatic
     res = sphehd.run(hydrostatic, out=tmp_path / "h", resolution=8, t_end=0.01)
     assert res["case"] == "hydrostatic" and res["status"] == "ok"
+
+
+def test_the_drop_in_shear_example_runs_small_and_tilts_with_the_flow(tmp_path):
+    """Walls at -U (bottom) and +U (top): the drop stretches along 45 degrees (the
+    first quadrant), never along 135 degrees (a shear of the other sign)."""
+    from sphehd.runner import run_case
+    res = run_case(str(ROOT / "examples" / "problems" / "drop_in_shear.py"),
+                   {"resolution": 32, "t_end": 3.0}, out=tmp_path / "shear", quiet=True)
+    assert res["status"] == "ok"
+    s = res["_sim"].series_arrays()
+    assert 0.04 < s["D"][-1] < 0.15
+    assert 25.0 < s["tilt_deg"][-1] < 55.0
+
+
+def test_the_bubble_chain_example_runs_small_and_the_trailer_catches_up(tmp_path):
+    """Two bubbles in line: the lower one, in the upper one's wake, rises faster."""
+    from sphehd.runner import run_case
+    res = run_case(str(ROOT / "examples" / "problems" / "bubble_chain.py"),
+                   {"resolution": 20, "t_end": 1.0}, out=tmp_path / "chain", quiet=True)
+    assert res["status"] == "ok"
+    s = res["_sim"].series_arrays()
+    assert s["drop_count"][0] == 2 and s["drop_count"][-1] == 2
+    assert s["drop1_vy"][-1] > 0.1 and s["drop2_vy"][-1] > s["drop1_vy"][-1]
+    gap0 = s["drop1_y"][0] - s["drop2_y"][0]
+    assert s["drop1_y"][-1] - s["drop2_y"][-1] < gap0 - 0.01

@@ -8,7 +8,13 @@ conducting and more polarisable than the bulk (R = cond_d / cond_b = 10, S = eps
 eps_b = 2). The gap between the drops along the axis, the drop count and the largest
 speed go to series.csv.
 
-    sphehd run examples/problems/two_drops.py --set E0=1.5 --out runs/two
+At the default field (E0 = 0.5, electric capillary number eps_b E0^2 a / gamma = 0.25)
+the drops approach, merge and relax to one prolate drop. Stronger fields stretch them
+toward the electrodes: at E0 = 1.5 they join into a column that bridges the electrodes,
+and a drop that reaches an electrode is outside this model (no charge exchange at the
+contact; the run may stop there with the blow-up guard's message).
+
+    sphehd run examples/problems/two_drops.py --set E0=0.7 --out runs/two
 """
 from dataclasses import dataclass
 
@@ -23,7 +29,7 @@ from sphehd.params import param
 
 @dataclass(frozen=True)
 class Params:
-    E0: float = param(1.5, unit="V/m", low=0.0, doc="applied field (along y)")
+    E0: float = param(0.5, unit="V/m", low=0.0, doc="applied field (along y)")
     gap: float = param(1.0, unit="m", low=0.0, low_open=True,
                        doc="initial gap between the drops' surfaces")
     resolution: int = param(48, low=16, high=1000, doc="particles across the box")
