@@ -23,7 +23,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 import sphehd  # noqa: E402
-from sphehd.cases import ehd_drop  # noqa: E402
+from sphehd import circulation  # noqa: E402
 from sphehd.output import read_series_csv  # noqa: E402
 
 
@@ -39,7 +39,7 @@ def profiles(rd):
     U = -met["reference"]["u_theta_45"]
     c = np.mean(final["x"][final["phase"] == 1], axis=0)
     h = met["numerics"]["h_over_dx"] * met["dx"]
-    return ehd_drop.circulation_profiles(final["x"], final["v"], c, a, h, U), met
+    return circulation.circulation_profiles(final["x"], final["v"], c, a, h, U), met
 
 
 def main(argv=None):
@@ -67,8 +67,8 @@ def main(argv=None):
             a0.plot(pr["rho"], s * pr["vr_0_stokes"], **st)
             a1.plot(pr["rho"], s * pr["vt_45_stokes"], **st,
                     label="Stokes, unbounded (SPEC V4)" if k == 0 else None)
-        ratio = ehd_drop.circulation_inner_ratio(pr, met["numerics"]["h_over_dx"] * met["dx"],
-                                                P["R_drop"])
+        h = met["numerics"]["h_over_dx"] * met["dx"]
+        ratio = circulation.circulation_inner_ratio(pr, h, P["R_drop"])
         print(f"{rd}: u_theta_45 {met['metrics'].get('u_theta_45', np.nan):.5f} "
               f"(Stokes {met['metrics'].get('u_theta_45_theory', np.nan):.5f}), "
               f"circulation_inner_ratio {ratio:.3f}")

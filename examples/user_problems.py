@@ -5,10 +5,10 @@ that merge in a field, a drop in simple shear, a chain of rising bubbles.
     python examples/user_problems.py --small           # small sizes, seconds
     python examples/user_problems.py --runs runs/two runs/shear runs/chain   # finished runs
 
-Top: each problem's particles (drop phase red) at the time its panel names. Bottom:
-the gap between the two drops and their count against time; the shear drop's D against
-the 2D small-deformation theory D = Ca and its tilt; each bubble's height and rise
-velocity against Hysing et al.'s single-bubble maximum.
+Top: each problem's particles (drop phase red) at the time its panel names (the shear
+drop's tilt in its title). Bottom: the gap between the two drops and their count against
+time; the shear drop's D against the 2D small-deformation theory D = Ca; each bubble's
+rise velocity against Hysing et al.'s single-bubble maximum.
 """
 import argparse
 from pathlib import Path

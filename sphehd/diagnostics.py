@@ -455,11 +455,12 @@ def count_fragments(model, min_particles=5):
     return int(np.sum(_components(x, model.dx)[1] >= min_particles))
 
 
-def drops(model, min_particles=5, axis=-1):
+def drops(model, min_particles=5, axis=1):
     """Each connected drop (as :func:`count_fragments` finds them, unfolded across the
     symmetry planes): a list of dicts with ``volume`` (area in 2D), ``centroid`` and
     ``velocity`` (volume-weighted means), ordered by the centroid's coordinate along
-    ``axis`` from the largest (the highest drop first for the default, the last axis)."""
+    ``axis`` from the largest (the highest drop first for the default y, the up axis in
+    2D and 3D). A drop that crosses a periodic side counts as two."""
     x, vol, u = _drop(model, with_v=True)
     if x.shape[0] == 0:
         return []
@@ -496,14 +497,17 @@ def particle_field(model, name):
     if name in p.fields:
         return p.fields[name]
     if name in FIELDS:
-        raise ValueError(f"field {name!r}: this run carries no {name!r} (its physics "
-                         f"does not; it has {sorted(p.fields) or 'no extra fields'})")
+        # not computed yet (the EHD fields appear with the first step) or not carried by
+        # this run's physics: NaN of the field's shape
+        return np.full((p.n, p.dim) if name == "E" else p.n, np.nan)
     raise ValueError(f"field {name!r} not in {FIELDS}")
 
 
 def sample(model, points, field="p"):
     """Shepard average of the particle field ``field`` (:data:`FIELDS`) at ``points``
-    (m, dim): (m,) or (m, dim); NaN where no particle is within the kernel's reach."""
+    (m, dim): (m,) or (m, dim); NaN where no particle is within the kernel's reach. The
+    average takes the particles as they are, without their mirror or periodic images:
+    within 2h of a wall, a symmetry plane or a periodic side it is one-sided."""
     return _shepard_field(model, np.atleast_2d(np.asarray(points, float)),
                                 particle_field(model, field))
 
@@ -543,3 +547,9 @@ def star_curve(pts, modes):
         r2 = -c @ (m * m * ac) - s @ (m * m * bs)
         return r, r1, r2
     return curve
+
+
+def oscillation_period(t, D):
+    """Mean time between successive maxima of D (nan with fewer than two)."""
+    k = np.nonzero((D[1:-1] > D[:-2]) & (D[1:-1] >= D[2:]))[0] + 1
+    return float(np.mean(np.diff(t[k]))) if len(k) >= 2 else float("nan")

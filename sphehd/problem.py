@@ -21,6 +21,7 @@ from .boundaries import Box, ScalarBC, VelocityBC, side_names
 from .layout import Circle, Shape, interface_rows, sphere_rows
 from .materials import Fluid
 from .params import ConfigError
+from .physics.base import Term
 from .state import Particles, lattice
 
 PHYSICS = ("surface_tension", "gravity", "ehd", "ehd_perfect", "heat")
@@ -263,6 +264,10 @@ class Probe:
         _check_field(f"record: Probe {self.column()!r}", self.field, physics)
         _check_point(f"record: Probe {self.column()!r}", self.point, domain)
 
+    def columns(self, dim):
+        return list(_columns(self.column(), np.zeros(dim) if self.field in ("v", "E")
+                             else 0.0))
+
     def __call__(self, sim):
         val = dg.sample(sim.model, [self.point], self.field)[0]
         return _columns(self.column(), val)
@@ -288,11 +293,17 @@ class Profile:
 
     def check(self, domain, physics):
         what = f"record: Profile {self.column()!r}"
-        if int(self.n) < 2:
-            raise ConfigError(f"{what}: n = {self.n!r} must be >= 2 (points on the line)")
+        if not (isinstance(self.n, (int, np.integer)) and self.n >= 2):
+            raise ConfigError(f"{what}: n = {self.n!r} must be a whole number >= 2 "
+                              "(points on the line)")
         _check_field(what, self.field, physics)
         _check_point(what + " start", self.start, domain)
         _check_point(what + " end", self.end, domain)
+
+    def columns(self, dim):
+        one = np.zeros(dim) if self.field in ("v", "E") else 0.0
+        return [c for k in range(int(self.n))
+                for c in _columns(f"{self.column()}_{k:03d}", one)]
 
     def __call__(self, sim):
         _, vals = dg.line_profile(sim.model, self.start, self.end, self.n, self.field)
@@ -305,14 +316,22 @@ class Profile:
 @dataclass(frozen=True)
 class Drops:
     """A recorder: the volume (area in 2D), centroid and velocity of each connected drop
-    (:func:`sphehd.diagnostics.drops`), the highest first, as ``drop1_volume``,
+    (:func:`sphehd.diagnostics.drops`), the highest (along y) first, as ``drop1_volume``,
     ``drop1_x``, ``drop1_y``, ``drop1_vy``, ... for up to ``n`` drops (NaN where fewer
     exist), and ``drop_count``."""
     n: int = 2
 
     def check(self, domain, physics):
-        if int(self.n) < 1:
-            raise ConfigError(f"record: Drops n = {self.n!r} must be >= 1")
+        if not (isinstance(self.n, (int, np.integer)) and self.n >= 1):
+            raise ConfigError(f"record: Drops n = {self.n!r} must be a whole number >= 1")
+
+    def columns(self, dim):
+        cols = ["drop_count"]
+        for k in range(1, int(self.n) + 1):
+            cols.append(f"drop{k}_volume")
+            for a in "xyz"[:dim]:
+                cols += [f"drop{k}_{a}", f"drop{k}_v{a}"]
+        return cols
 
     def __call__(self, sim):
         found = dg.drops(sim.model)
@@ -343,22 +362,43 @@ def _check_field(what, field, physics):
 
 
 def _check_point(what, point, domain):
-    x = np.asarray(point, float)
     lo, hi = np.asarray(domain.lo, float), np.asarray(domain.hi, float)
-    if x.shape != lo.shape:
-        raise ConfigError(f"{what}: point {tuple(point)!r} needs {lo.size} coordinates")
+    try:
+        x = np.asarray(point, float)
+    except (TypeError, ValueError):
+        x = None
+    if x is None or x.shape != lo.shape or not np.all(np.isfinite(x)):
+        raise ConfigError(f"{what}: point {point!r} must be {lo.size} finite coordinates")
     if np.any(x < lo) or np.any(x > hi):
-        raise ConfigError(f"{what}: point {tuple(point)!r} is outside the box "
-                          f"{tuple(lo)} - {tuple(hi)}")
+        raise ConfigError(f"{what}: point {tuple(x.tolist())!r} is outside the box "
+                          f"{tuple(lo.tolist())} - {tuple(hi.tolist())}")
 
 
-def _check_record(names, domain, physics):
+#: the series columns of the named recorders
+_NAMED_COLUMNS = {"D": ["D"], "area": ["area"], "drop_count": ["drop_count"],
+                  "kinetic_energy": ["kinetic_energy"], "max_speed": ["max_speed"]}
+
+
+def _check_record(names, domain, physics, two_phase):
+    seen = {"t": "the time"}
     for n in names:
         if hasattr(n, "check"):
             n.check(domain, physics)
+            if isinstance(n, Drops) and not two_phase:
+                raise ConfigError("record: Drops needs two phases")
+            cols = n.columns(domain.dim)
         elif not callable(n) and n not in RECORDERS:
             raise ConfigError(f"record: {n!r} not in {RECORDERS}, a Probe, Profile or "
                               "Drops, or a function of the simulation returning a dict")
+        elif callable(n):
+            continue
+        else:
+            cols = _NAMED_COLUMNS.get(n, [f"centroid_{a}" for a in "xyz"[:domain.dim]])
+        for c in cols:
+            if c in seen:
+                raise ConfigError(f"record: {n!r} writes the series column {c!r}, which "
+                                  f"{seen[c]} writes too; give it another name")
+            seen[c] = repr(n)
 
 
 def _recorder(names, drop_phases):
@@ -391,7 +431,7 @@ def build(domain: Domain, dx: float, phases, t_end: float, shapes=(), physics=()
           gamma=0.0, gamma_T=0.0, T0=None, g=None, initial=None,
           record=("max_speed",), record_dt=None, record_every=0, stop_when=None,
           numerics=None, params=None, layout=None, corner_potential=None,
-          field_ramp=0.0):
+          field_ramp=0.0, extra_terms=(), potential_levelset=None):
     """The simulation of a described problem (module docstring).
 
     phases: the Fluid of each phase, one or two (phase 0 the bulk, phase 1 in the
@@ -407,6 +447,10 @@ def build(domain: Domain, dx: float, phases, t_end: float, shapes=(), physics=()
     ``corner_potential``: the potential of the corner images where two electrode walls
     meet (:class:`sphehd.physics.electric.ElectricField`'s ``corner_value``);
     ``field_ramp`` [s]: the field's switch-on time (its ``ramp``; 0: at t = 0).
+    ``extra_terms``: further :class:`sphehd.physics.base.Term` objects, stepped after the
+    named physics (a term of one's own, or :class:`sphehd.physics.relay.Relay`).
+    ``potential_levelset(model, ctx)``: the interface's level set for the ghost-fluid
+    potential operator (``numerics.potential_operator = "ghost_fluid"``).
     """
     from .model import FieldBCs, Model
     from .physics import Gravity, Viscosity
@@ -438,7 +482,11 @@ def build(domain: Domain, dx: float, phases, t_end: float, shapes=(), physics=()
                           "the phase in the shapes)")
     _check_fluids(phases, physics)
     two_phase = len(phases) == 2
-    _check_record(tuple(record or ()), domain, physics)
+    _check_record(tuple(record or ()), domain, physics, two_phase)
+    for i, term in enumerate(extra_terms):
+        if not isinstance(term, Term):
+            raise ConfigError(f"extra_terms[{i}] = {term!r} must be an instance of a "
+                              "sphehd.physics.base.Term subclass")
     ps = _phase_shapes(shapes)
     if layout is not None:
         if ps:
@@ -511,17 +559,27 @@ def build(domain: Domain, dx: float, phases, t_end: float, shapes=(), physics=()
     if heat_on:
         heat = HeatConduction(temperature, implicit=numerics.heat_implicit)
         terms.append(heat)
-    if ehd:
-        terms.append(ElectricField(potential,
-                                   mode="perfect" if "ehd_perfect" in physics else "leaky",
-                                   corner_value=corner_potential, ramp=field_ramp))
+    # the order in which the forces are summed: viscous, capillary, Marangoni, electric,
+    # gravity, then the extra terms
     terms.append(Viscosity())
     if "surface_tension" in physics:
         terms.append(SurfaceTension(gamma, gamma_T, T0 or 0.0))
         if gamma_T != 0.0:
             terms.append(Marangoni(gamma_T, heat))
+    if ehd:
+        terms.append(ElectricField(potential,
+                                   mode="perfect" if "ehd_perfect" in physics else "leaky",
+                                   corner_value=corner_potential, ramp=field_ramp,
+                                   levelset=potential_levelset))
     if "gravity" in physics:
         terms.append(Gravity(tuple(g)))
+    names = [t.name for t in terms] + ["interface"]
+    for i, term in enumerate(extra_terms):
+        if term.name in names:
+            raise ConfigError(f"extra_terms[{i}]: its name {term.name!r} is taken by "
+                              "another term of the model (names key the checkpoint)")
+        names.append(term.name)
+    terms.extend(extra_terms)
     if two_phase:
         geometry = InterfaceGeometry()
     velocity = {k: VelocityBC("free_slip" if domain.side(k).velocity == "symmetry"

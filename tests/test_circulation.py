@@ -1,7 +1,8 @@
-"""SPEC V4 profile sampling of ehd_drop (circulation_profiles) on an exact Stokes field."""
+"""SPEC V4 profile sampling (sphehd.circulation.circulation_profiles) on an exact Stokes field."""
 import numpy as np
 
 from sphehd import analytical as an
+from sphehd import circulation
 from sphehd.cases import ehd_drop
 from sphehd.physics.base import Term
 
@@ -23,7 +24,7 @@ def test_profiles_of_the_stokes_field_match_it():
     U, a, dx = 0.003, 0.5, 0.025
     x, v = _stokes_lattice(U, a, dx)
     h = 1.5 * dx
-    pr = ehd_drop.circulation_profiles(x, v, (2.0, 2.0), a, h, U, rho_max=1.5, n=30)
+    pr = circulation.circulation_profiles(x, v, (2.0, 2.0), a, h, U, rho_max=1.5, n=30)
     # the Shepard average smooths the kink at r = a (v_theta's slope jumps from -5U to
     # +3U): compare away from it; the sampled rays must carry the signs of cos/sin 2 theta
     far = np.abs(pr["rho"] - 1.0) > 2 * h / a
@@ -34,15 +35,15 @@ def test_profiles_of_the_stokes_field_match_it():
     assert np.abs(pr["vr_45"]).max() < 1e-3 * U
     # the Shepard average's O(h^2) smoothing of the curved interior profile: 1.46 % at
     # h = 0.075 a, and about a quarter of that at half the spacing
-    ratio = ehd_drop.circulation_inner_ratio(pr, h, a)
+    ratio = circulation.circulation_inner_ratio(pr, h, a)
     assert abs(ratio - 1.0) < 0.02, ratio
     x2, v2 = _stokes_lattice(U, a, dx / 2)
-    pr_fine = ehd_drop.circulation_profiles(x2, v2, (2.0, 2.0), a, h / 2, U, n=30)
-    ratio_fine = ehd_drop.circulation_inner_ratio(pr_fine, h / 2, a)
+    pr_fine = circulation.circulation_profiles(x2, v2, (2.0, 2.0), a, h / 2, U, n=30)
+    ratio_fine = circulation.circulation_inner_ratio(pr_fine, h / 2, a)
     assert abs(ratio_fine - 1.0) < 0.4 * abs(ratio - 1.0), (ratio, ratio_fine)
     # a reversed field reads as the reversed circulation
-    pr2 = ehd_drop.circulation_profiles(x, -v, (2.0, 2.0), a, h, U, rho_max=1.5, n=30)
-    assert abs(ehd_drop.circulation_inner_ratio(pr2, h, a) + ratio) < 1e-12
+    pr2 = circulation.circulation_profiles(x, -v, (2.0, 2.0), a, h, U, rho_max=1.5, n=30)
+    assert abs(circulation.circulation_inner_ratio(pr2, h, a) + ratio) < 1e-12
 
 
 def test_circulation_confinement():

@@ -135,11 +135,66 @@ def test_drops_records_each_drop_highest_first():
     (pb.Probe((4.0, 4.0), "T"), "field 'T' needs physics 'heat'"),
     (pb.Probe((4.0, 4.0), "pressure"), "field 'pressure' not in"),
     (pb.Probe((9.0, 4.0)), r"point \(9.0, 4.0\) is outside the box"),
-    (pb.Probe((4.0, 4.0, 1.0)), "needs 2 coordinates"),
-    (pb.Profile((0.0, 0.0), (8.0, 8.0), n=1), "n = 1 must be >= 2"),
-    (pb.Drops(0), "Drops n = 0 must be >= 1"),
+    (pb.Probe((4.0, 4.0, 1.0)), r"point \(4.0, 4.0, 1.0\) must be 2 finite coordinates"),
+    (pb.Profile((0.0, 0.0), (8.0, 8.0), n=1), "n = 1 must be a whole number >= 2"),
+    (pb.Drops(0), "Drops n = 0 must be a whole number >= 1"),
     ("speed_max", "'speed_max' not in"),
+    (pb.Probe(4.0), "point 4.0 must be 2 finite coordinates"),
+    (pb.Profile((0.0, 0.0), (8.0, 8.0), n=2.5), "n = 2.5 must be a whole number"),
+    (pb.Probe((1.0, 1.0), name="t"), "column 't', which the time writes too"),
+    (pb.Probe((2.0, 2.0), "v"), "column 'probe_v_x', which"),
 ])
 def test_recorder_errors_name_the_item(rec, match):
+    record = (rec, pb.Probe((1.0, 1.0), "v")) if getattr(rec, "field", "") == "v" else (rec,)
     with pytest.raises(ConfigError, match=match):
-        build(record=(rec,))
+        build(record=record)
+
+
+def test_probes_of_the_field_read_nan_before_the_first_solve():
+    """One liquid between electrodes at 0 and 8 V, 8 m apart: phi = y, E = (0, -1)."""
+    sim = pb.build(BOX, DX, [OIL], 0.02, physics=["ehd"], record_every=1,
+                   record=(pb.Probe((4.0, 1.3), "phi"), pb.Probe((4.0, 1.3), "E")))
+    sim.run()
+    s = sim.series_arrays()
+    assert np.isnan(s["probe_phi"][0]) and np.isnan(s["probe_E_y"][0])
+    assert s["probe_phi"][-1] == pytest.approx(1.3, rel=1e-3)
+    assert s["probe_E_y"][-1] == pytest.approx(-1.0, rel=1e-3)
+    assert abs(s["probe_E_x"][-1]) < 1e-3
+
+
+@pytest.mark.parametrize("term, match", [
+    (object(), r"extra_terms\[0\] = <object"),
+])
+def test_extra_terms_are_checked(term, match):
+    with pytest.raises(ConfigError, match=match):
+        build(extra_terms=[term])
+
+
+def test_an_extra_term_may_not_take_a_builtin_name():
+    from sphehd.physics.base import Term
+
+    class Clash(Term):
+        name = "viscous"
+    with pytest.raises(ConfigError, match=r"extra_terms\[0\]: its name 'viscous' is taken"):
+        build(extra_terms=[Clash()])
+
+
+def test_a_term_of_ones_own_joins_the_step():
+    """A body force of one's own (a Term with an acceleration) in a channel periodic
+    in x: early on, away from the walls, the fluid accelerates at its value."""
+    from sphehd.physics.base import Term
+
+    class Push(Term):
+        name = "push"
+
+        def acceleration(self, model, ctx):
+            a = np.zeros_like(model.particles.v)
+            a[:, 0] = 2.0
+            return a
+    box = pb.Domain((0.0, 0.0), (1.0, 1.0), {"x-": "periodic", "x+": "periodic"})
+    sim = pb.build(box, 1.0 / 20, [Fluid(rho=1.0, mu=1e-3)], 0.05, extra_terms=[Push()])
+    assert sim.model.terms[-1].name == "push"
+    sim.run()
+    x, v = sim.model.particles.x, sim.model.particles.v
+    core = np.abs(x[:, 1] - 0.5) < 0.3
+    assert np.mean(v[core, 0]) == pytest.approx(2.0 * sim.model.time, rel=0.02)

@@ -70,8 +70,12 @@ def measure(sim):
            "t_merge": float(t[fewer[0]]) if fewer.size else float("nan")}
     for k in range(1, n + 1):
         vy = np.where(before, s[f"drop{k}_vy"], np.nan)
-        i = int(np.nanargmax(vy)) if np.isfinite(vy).any() else 0
-        out[f"drop{k}_rise_velocity_max"] = float(vy[i])
-        out[f"t_drop{k}_rise_velocity_max"] = float(t[i])
+        if np.isfinite(vy).any():
+            i = int(np.nanargmax(vy))
+            vmax, tmax = float(vy[i]), float(t[i])
+        else:
+            vmax = tmax = float("nan")
+        out[f"drop{k}_rise_velocity_max"] = vmax
+        out[f"t_drop{k}_rise_velocity_max"] = tmax
     out["leader_over_single"] = out["drop1_rise_velocity_max"] / V_SINGLE
     return out

@@ -4,8 +4,11 @@ theory.
 The walls at y = 0 and y = H move at -U and +U (shear rate G = 2 U / H); the box is
 periodic in x, so the drop sees its images 8 a apart. At small capillary number
 Ca = mu_b G a / gamma a 2D drop takes the Taylor deformation D = (L - B)/(L + B) = Ca
-whatever the viscosity ratio, with its long axis at 45 degrees to the flow (the 2D
-counterpart of Taylor's 1934 result; arXiv:2508.13022, 2025). The walls, 4 a from the
+whatever the viscosity ratio M, with its long axis at 45 degrees to the flow (the 2D
+counterpart of Taylor's 1934 result; arXiv:2508.13022, 2025). That holds while
+Ca (1 + M) << 1: the shape relaxes over (1 + M) mu_b a / gamma while the flow turns it at
+G / 2, so a viscous drop (large M) turns more than it stretches and needs t_end of many
+relaxation times. The walls, 4 a from the
 drop's centre, and the images raise D a little above it. D and the tilt come from the
 drop particles' second moments, every t_end / 100.
 

@@ -35,16 +35,12 @@ import numpy as np
 
 from .. import analytical as an
 from .. import diagnostics as dg
-from ..boundaries import Box, ScalarBC, VelocityBC
+from .. import problem as pb
 from ..materials import Fluid
-from ..model import FieldBCs, Model
 from ..params import param
-from ..physics import Viscosity
-from ..physics.electric import ElectricField
-from ..physics.interface import InterfaceGeometry
-from ..physics.surface_tension import SurfaceTension
 from ..simulation import Simulation
-from ._common import SLOW_FLOW_SHIFT, SLOW_FLOW_SHIFT_REASON, Tolerance, drop_particles, tolerance_table_doc
+from ._common import (SLOW_FLOW_SHIFT, SLOW_FLOW_SHIFT_REASON, Tolerance, drop_particles,
+                      tolerance_table_doc)
 
 NAME = "ehd_couette"
 REFERENCE_LENGTH = "gap 4 r"
@@ -97,30 +93,29 @@ def build(p: Params, numerics=None) -> Simulation:
     c = np.array([W / 2, H / 2])
     parts = drop_particles((0.0, 0.0), (W, H), dx, c, p.r)
     parts.v[:, 0] = p.U0 * (parts.x[:, 1] / H - 0.5)
-    box = Box((0.0, 0.0), (W, H), {"x-": "periodic", "x+": "periodic"})
+    on = p.E0 > 0
+    domain = pb.Domain((0.0, 0.0), (W, H), {
+        "x-": "periodic", "x+": "periodic",
+        "y-": pb.Side("no_slip", wall_velocity=(-p.U0 / 2, 0.0),
+                      potential=0.0 if on else None),
+        "y+": pb.Side("no_slip", wall_velocity=(p.U0 / 2, 0.0),
+                      potential=p.E0 * H if on else None)})
     eb = eps_b(p)
     fluids = [Fluid(rho=p.rho, mu=p.mu, eps=eb, cond=p.cond_b),
               Fluid(rho=p.rho, mu=p.mu, eps=p.S * eb, cond=p.R_ratio * p.cond_b)]
-    terms = [Viscosity(), SurfaceTension(p.gamma)]
-    if p.E0 > 0:
-        terms.append(ElectricField({"y-": ScalarBC("dirichlet", 0.0),
-                                    "y+": ScalarBC("dirichlet", p.E0 * H)}))
-    bcs = FieldBCs(velocity={"y-": VelocityBC("no_slip", (-p.U0 / 2, 0.0)),
-                             "y+": VelocityBC("no_slip", (p.U0 / 2, 0.0))})
-    model = Model(parts, box, dx, fluids, terms, bcs=bcs, numerics=numerics,
-                  geometry=InterfaceGeometry())
-    sim = Simulation(model, p.t_end)
-    sim.params = p
-    sim.case_data["area0"] = dg.area(model)
 
     def rec(s):
         m = s.model
         D, ang = dg.deformation_moments(m, axis=0)
-        tilt = np.degrees(ang)
-        tilt = (tilt + 90.0) % 180.0 - 90.0
-        s.record(t=m.time, t_star=m.time * p.U0 / p.r, D=abs(D), tilt=tilt,
-                 area_drift=dg.area(m) / s.case_data["area0"] - 1.0, max_speed=dg.max_speed(m))
-    sim.add_callback(rec, every_time=0.02 * p.r / p.U0, name="series")
+        tilt = (np.degrees(ang) + 90.0) % 180.0 - 90.0
+        return dict(t_star=m.time * p.U0 / p.r, D=abs(D), tilt=tilt,
+                    area_drift=dg.area(m) / s.case_data["area0"] - 1.0,
+                    max_speed=dg.max_speed(m))
+    sim = pb.build(domain, dx, fluids, p.t_end, layout=parts,
+                   physics=["surface_tension", "ehd"] if on else ["surface_tension"],
+                   gamma=p.gamma, numerics=numerics, params=p, record=(rec,),
+                   record_dt=0.02 * p.r / p.U0)
+    sim.case_data["area0"] = dg.area(sim.model)
     return sim
 
 

@@ -49,7 +49,8 @@ sideways, SPEC V3; ``circulation`` is then read before the drift),
 ``circulation_inner_ratio``
 (the circulation inside the drop against SPEC V4's Stokes flow, away from the smeared
 interface: :func:`_profile_metrics`), ``tangential_stress_ratio`` (the electric force's
-tangential moment against the sharp-interface stress: :func:`tangential_stress_ratio`);
+tangential moment against the sharp-interface stress,
+:func:`sphehd.circulation.tangential_stress_ratio`);
 ``gap_pole`` and ``gap_equator`` (the final radial gap, in dx, between the drop's and the
 bulk's first rows at the poles and at the equator: 1 at t = 0; how far a circulation
 has strained the arrangement at the interface, :func:`sphehd.diagnostics.first_row_gaps`);
@@ -83,17 +84,13 @@ import numpy as np
 
 from .. import analytical as an
 from .. import diagnostics as dg
+from ..circulation import (circulation_inner_ratio, circulation_profiles,
+                           sharp_tangential_stress, surface_u_theta, tangential_stress_ratio)
 from ..box_theory import drop_in_box_linear
-from ..boundaries import Box, ScalarBC
 from ..materials import Fluid
-from ..model import FieldBCs, Model
 from ..params import ConfigError, param
-from ..physics import Viscosity
-from ..physics.electric import ElectricField
 from ..physics.ghost_fluid import star_levelset
-from ..physics.interface import InterfaceGeometry
 from ..physics.relay import Relay
-from ..physics.surface_tension import SurfaceTension
 from ..simulation import Simulation
 from .. import problem as pb
 from ..layout import Sphere
@@ -348,71 +345,6 @@ def dimensionless(p: Params) -> dict:
             "charge_relaxation_time_b": eps_b / cond_b if cond_b > 0 else float("inf")}
 
 
-def surface_u_theta(model, center, a):
-    """Coefficient c of the least-squares fit u_theta = c sin 2 theta over particles within
-    dx of r = a (theta from the vertical field axis; u_theta > 0 toward the equator; in
-    3D, in the meridian plane of each particle)."""
-    x = model.particles.x - center
-    if x.shape[1] == 3:
-        v = model.particles.v
-        rvec = x.copy()
-        rvec[:, 1] = 0.0
-        rho = np.linalg.norm(rvec, axis=1)
-        sel = (np.abs(np.hypot(rho, x[:, 1]) - a) < model.dx) & (rho > 0)
-        th = np.arctan2(rho[sel], x[sel, 1])
-        v_rho = (v[sel] * rvec[sel]).sum(axis=1) / rho[sel]
-        ut = v_rho * np.cos(th) - v[sel, 1] * np.sin(th)
-        s2 = np.sin(2 * th)
-        den = float(np.dot(s2, s2))
-        return float(np.dot(ut, s2) / den) if den > 0 else 0.0
-    r = np.hypot(x[:, 0], x[:, 1])
-    sel = np.abs(r - a) < model.dx
-    th = np.arctan2(x[sel, 0], x[sel, 1])
-    v = model.particles.v[sel]
-    ut = v[:, 0] * np.cos(th) - v[:, 1] * np.sin(th)
-    s2 = np.sin(2 * th)
-    den = float(np.dot(s2, s2))
-    return float(np.dot(ut, s2) / den) if den > 0 else 0.0
-
-
-def circulation_profiles(x, v, center, a, h, U, rho_max=1.5, n=31):
-    """SPEC V4's profiles from particle positions ``x`` and velocities ``v``: v_r along
-    theta = 0 (the field axis) and v_theta along theta = 45 degrees, for r/a = rho in
-    (0, ``rho_max``], interpolated by a Shepard average with the Wendland C2 kernel
-    (support 2h). The four rays theta + k pi/2 are averaged with the signs of cos 2 theta
-    (v_r) and sin 2 theta (v_theta), which the 2D circulation has. Also v_theta at 0 and
-    v_r at 45 degrees, zero in theory, and the Stokes values of SPEC V4
-    (:func:`sphehd.analytical.circulation_velocity`, velocity scale ``U``).
-
-    The interface smears the tangential electric stress over the kernel support, and
-    the Stokes profile has a kink at r = a (v_theta falls with slope 5U inside and 3U
-    outside), so the interpolated surface value converges to U as h/a -> 0 only from
-    below."""
-    x = np.asarray(x, float) - np.asarray(center, float)
-    rho = np.linspace(rho_max / n, rho_max, n)
-    out = {"rho": rho}
-    for name, theta0 in (("0", 0.0), ("45", np.pi / 4)):
-        vr = np.zeros(n)
-        vt = np.zeros(n)
-        for k in range(4):
-            th = theta0 + k * np.pi / 2
-            er = np.array([np.sin(th), np.cos(th)])     # theta from the vertical field axis
-            et = np.array([np.cos(th), -np.sin(th)])    # toward the equator
-            pts = rho[:, None] * a * er[None, :]
-            vs = dg.shepard_at(x, v, pts, h)
-            c2, s2 = np.cos(2 * th), np.sin(2 * th)
-            sr = c2 if abs(c2) > 0.5 else s2    # fold each ray onto theta0's signs
-            st = s2 if abs(s2) > 0.5 else c2
-            vr += sr * (vs @ er) / 4.0
-            vt += st * (vs @ et) / 4.0
-        thr, tht = an.circulation_velocity(rho, theta0, U)
-        out[f"vr_{name}"] = vr
-        out[f"vt_{name}"] = vt
-        out[f"vr_{name}_stokes"] = np.asarray(thr, float)
-        out[f"vt_{name}_stokes"] = np.asarray(tht, float)
-    return out
-
-
 def _profile_metrics(sim, ref) -> dict:
     """SPEC V4's profiles of the final state about the drop's centroid (``profiles.csv``)
     and ``circulation_inner_ratio``: the least-squares factor c of v_r(theta = 0) ~ c
@@ -441,38 +373,6 @@ def _profile_metrics(sim, ref) -> dict:
         out["tangential_stress_ratio_box"] = out["tangential_stress_ratio"] \
             / ref["box_tangential_stress_factor"]
     return out
-
-
-def sharp_tangential_stress(eps_b, E0, S, R) -> float:
-    """T = 2 eps_b E0^2 (S - R) / (1 + R)^2: the amplitude of the surface stress
-    q_s E_theta = T sin 2 theta on a circular drop in an unbounded uniform field."""
-    return 2.0 * eps_b * E0**2 * (S - R) / (1.0 + R) ** 2
-
-
-def tangential_stress_ratio(x, f_e, vol, center, a, eps_b, E0, S, R) -> float:
-    """The sin 2 theta moment of the electric force density's tangential part,
-    sum_i V_i f_theta,i sin 2 theta_i / (pi a), over its 2D leaky-dielectric value
-    T = 2 eps_b E0^2 (S - R) / (1 + R)^2 (the surface stress q_s E_theta = T sin 2 theta
-    of a circular drop in an unbounded uniform field, theta from the field, positive
-    toward the equator; the T behind SPEC V4's U = T a / (4 mu_b (1 + M))). 1 when the
-    smeared force carries the sharp interface's tangential stress; the box's electrodes
-    change it by about the square of the field's image factor (0.91 for SD4 at L/a = 8)."""
-    r = np.asarray(x, float) - np.asarray(center, float)
-    th = np.arctan2(r[:, 0], r[:, 1])
-    f_t = f_e[:, 0] * np.cos(th) - f_e[:, 1] * np.sin(th)
-    T = sharp_tangential_stress(eps_b, E0, S, R)
-    if T == 0.0:
-        return float("nan")
-    return float(np.sum(vol * f_t * np.sin(2.0 * th)) / (np.pi * a) / T)
-
-
-def circulation_inner_ratio(pr, h, a) -> float:
-    """Least-squares c of v_r(theta = 0) ~ c v_r,Stokes over r < a - 2h of the profiles
-    ``pr`` (:func:`circulation_profiles`)."""
-    inner = pr["rho"] < 1.0 - 2.0 * h / a
-    den = float(np.dot(pr["vr_0_stokes"][inner], pr["vr_0_stokes"][inner]))
-    return float(np.dot(pr["vr_0"][inner], pr["vr_0_stokes"][inner]) / den) if den > 0 \
-        else float("nan")
 
 
 GHOST_FLUID_WARNING = (
@@ -565,7 +465,6 @@ def build(p: Params, numerics=None) -> Simulation:
     eps_d, cond_d, eps_b, cond_b, gamma, overridden = materials(p)
     L = p.L_over_R * p.R_drop
     dx = L / p.resolution
-    n_side = int(round(L / dx))
     c = np.array([L / 2, L / 2])
     k = np.sqrt((1 + p.D0) / (1 - p.D0))      # semi-axes a/k across, a k along the field
 
@@ -574,41 +473,36 @@ def build(p: Params, numerics=None) -> Simulation:
         return (rel[:, 0] * k / p.R_drop) ** 2 + (rel[:, 1] / (k * p.R_drop)) ** 2 < 1.0
     parts = drop_particles((0.0, 0.0), (L, L), dx, c, p.R_drop, inside=ellipse,
                            relaxed=p.layout == "rings_relaxed")
-    box = Box((0.0, 0.0), (L, L))
-    pres = {"y+": ScalarBC("dirichlet", 0.0)} if p.pressure_bc == "dirichlet_top" else {}
+    sides = {"y-": pb.Side(potential=0.0 if p.E0 > 0 else None),
+             "y+": pb.Side(pressure=0.0 if p.pressure_bc == "dirichlet_top" else None,
+                           potential=p.E0 * L if p.E0 > 0 else None)}
     fluids = [Fluid(rho=p.rho_b, mu=p.mu_b, eps=eps_b, cond=cond_b),
               Fluid(rho=p.rho_d, mu=p.mu_d, eps=eps_d, cond=cond_d)]
-    terms = [Viscosity(), SurfaceTension(gamma)]
     T2 = an.capillary_period(p.rho_d, p.rho_b, p.R_drop, gamma)
+    physics = ["surface_tension"]
     if p.E0 > 0:
-        terms.append(ElectricField({"y-": ScalarBC("dirichlet", 0.0),
-                                    "y+": ScalarBC("dirichlet", p.E0 * L)}, mode=p.mode,
-                                   ramp=p.ramp_periods * T2, levelset=_drop_levelset))
-    if p.relay_every > 0:
-        terms.append(Relay(p.relay_every, steps=p.relay_steps, width=p.relay_width,
-                           relax=p.relay_relax))
-    model = Model(parts, box, dx, fluids, terms,
-                  bcs=FieldBCs(pressure=pres), numerics=numerics,
-                  geometry=InterfaceGeometry())
-    sim = Simulation(model, p.t_end)
-    sim.params = p
-    sim.case_data.update(center=c, T2=T2, area0=dg.area(model), t_steady=None)
-    if overridden:
-        sim.notes.append("preset values overridden by: " + ", ".join(overridden))
-    del n_side
+        physics.append("ehd" if p.mode == "leaky" else "ehd_perfect")
+    relay = [Relay(p.relay_every, steps=p.relay_steps, width=p.relay_width,
+                   relax=p.relay_relax)] if p.relay_every > 0 else []
 
     def rec(s):
         m = s.model
         cen = dg.centroid(m)
-        Dm, _ = dg.deformation_moments(m, axis=1)
         gaps = dg.first_row_gaps(m.particles.x, m.particles.phase, m.dx, axis=1)
-        s.record(t=m.time, D=dg.deformation_extent(m, axis=1), D_moments=Dm,
-                 D_interface=dg.deformation_interface(m, axis=1),
-                 centroid_x=cen[0], centroid_y=cen[1],
-                 u_theta_45=surface_u_theta(m, c, p.R_drop),
-                 max_speed=dg.max_speed(m), area_drift=dg.area(m) / s.case_data["area0"] - 1.0,
-                 gap_pole=gaps["pole"], gap_equator=gaps["equator"])
-    sim.add_callback(rec, every_time=T2 / 40, name="series")
+        return dict(D=dg.deformation_extent(m, axis=1),
+                    D_moments=dg.deformation_moments(m, axis=1)[0],
+                    D_interface=dg.deformation_interface(m, axis=1),
+                    centroid_x=cen[0], centroid_y=cen[1],
+                    u_theta_45=surface_u_theta(m, c, p.R_drop), max_speed=dg.max_speed(m),
+                    area_drift=dg.area(m) / s.case_data["area0"] - 1.0,
+                    gap_pole=gaps["pole"], gap_equator=gaps["equator"])
+    sim = pb.build(pb.Domain((0.0, 0.0), (L, L), sides), dx, fluids, p.t_end, layout=parts,
+                   physics=physics, gamma=gamma, numerics=numerics, params=p,
+                   record=(rec,), record_dt=T2 / 40, field_ramp=p.ramp_periods * T2,
+                   extra_terms=relay, potential_levelset=_drop_levelset)
+    sim.case_data.update(center=c, T2=T2, area0=dg.area(sim.model), t_steady=None)
+    if overridden:
+        sim.notes.append("preset values overridden by: " + ", ".join(overridden))
     if p.steady_stop:
         sim.stop_when = steady_test
     return sim
@@ -669,12 +563,6 @@ def steady_test(sim) -> bool:
     if ok and sim.case_data["t_steady"] is None:
         sim.case_data["t_steady"] = sim.model.time
     return ok
-
-
-def oscillation_period(t, D):
-    """Mean time between successive maxima of D (nan with fewer than two)."""
-    k = np.nonzero((D[1:-1] > D[:-2]) & (D[1:-1] >= D[2:]))[0] + 1
-    return float(np.mean(np.diff(t[k]))) if len(k) >= 2 else float("nan")
 
 
 def reference(p: Params) -> dict:
@@ -756,7 +644,7 @@ def measure(sim) -> dict:
            "u_theta_45_box": ref["u_theta_45_box"],
            "u_theta_45_over_E0sq": float(np.mean(s["u_theta_45"][last])) / p.E0**2
            if p.E0 > 0 else np.nan,
-           "oscillation_period": oscillation_period(s["t"], s["D"]),
+           "oscillation_period": dg.oscillation_period(s["t"], s["D"]),
            "max_speed": float(s["max_speed"][-1])}
     for k in ("gap_pole", "gap_equator"):     # the final state's
         out[k] = float(s[k][-1]) if k in s else np.nan
