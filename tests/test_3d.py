@@ -171,3 +171,27 @@ def test_tc_migration_3d_moves_toward_the_hot_wall():
                                   "t_end": 0.006}, write=False, quiet=True)["metrics"]
     assert m["direction"] == "toward_hot"
     assert m["U_max"] > 0
+
+
+def test_drops_recorder_unfolds_a_sphere_on_an_octant():
+    """A sphere of radius 0.3 centred on the corner of an octant box: Drops measures the
+    whole drop (volume 4/3 pi R^3 within 3 %, centroid on the corner), and a probe of
+    the colour reads 1 inside and 0 outside."""
+    from sphehd import problem as pb
+    from sphehd.cases._common import symmetric_domain
+    from sphehd.layout import Sphere
+    from sphehd.materials import Fluid
+    c = (0.5, 0.5, 0.5)
+    dom = symmetric_domain((0.0, 0.0, 0.0), (1.0, 1.0, 1.0), c, (0, 1, 2))
+    sim = pb.build(dom, 1.0 / 32, [Fluid(rho=1.0, mu=1.0), Fluid(rho=1.0, mu=1.0)], 0.002,
+                   shapes=Sphere(c, 0.3), physics=["surface_tension"], gamma=0.01,
+                   record=(pb.Drops(1), pb.Probe((0.55, 0.55, 0.55), "C", name="inside"),
+                           pb.Probe((0.95, 0.95, 0.95), "C", name="outside")),
+                   record_every=1)
+    sim.run()
+    s = sim.series_arrays()
+    assert s["drop_count"][-1] == 1
+    assert s["drop1_volume"][-1] == pytest.approx(4.0 / 3.0 * np.pi * 0.3**3, rel=0.03)
+    for a in "xyz":
+        assert s[f"drop1_{a}"][-1] == pytest.approx(0.5, abs=1e-9)
+    assert s["inside"][-1] == pytest.approx(1.0) and s["outside"][-1] == pytest.approx(0.0)
