@@ -506,17 +506,60 @@ def particle_field(model, name):
 def sample(model, points, field="p"):
     """Shepard average of the particle field ``field`` (:data:`FIELDS`) at ``points``
     (m, dim): (m,) or (m, dim); NaN where no particle is within the kernel's reach. The
-    average takes the particles as they are, without their mirror or periodic images:
-    within 2h of a wall, a symmetry plane or a periodic side it is one-sided."""
-    return _shepard_field(model, np.atleast_2d(np.asarray(points, float)),
-                                particle_field(model, field))
+    particles' images across symmetry planes (:func:`field_images`) and periodic sides
+    join the average, so it is the whole problem's value there; at a wall it is
+    one-sided."""
+    x, vals = field_images(model, field)
+    points = np.atleast_2d(np.asarray(points, float))
+    flat = np.ascontiguousarray(vals.reshape(vals.shape[0], -1))
+    out = shepard_points(x, flat, points, model.h, model.kind)
+    return out.reshape((points.shape[0],) + vals.shape[1:])
 
 
-def _shepard_field(model, points, values):
-    values = np.asarray(values, float)
-    flat = np.ascontiguousarray(values.reshape(values.shape[0], -1))
-    out = shepard_points(model.particles.x, flat, points, model.h, model.kind)
-    return out.reshape((points.shape[0],) + values.shape[1:])
+def _odd_planes(model):
+    """For each symmetry plane (:meth:`sphehd.boundaries.Box.mirrors`), whether the
+    potential is odd there (an electrode value on the symmetry side)."""
+    electric = [t for t in model.terms if getattr(t, "name", "") == "electric"]
+    out = []
+    for s in model.box.symmetry:
+        bc = electric[0].bcs.get(s) if electric else None
+        out.append(bc is not None and bc.kind == "dirichlet")
+    return out
+
+
+def field_images(model, field):
+    """The particle positions and values of ``field`` with their images: mirrored across
+    each symmetry plane and each combination of planes (vector components normal to a
+    plane reversed; the potential, its field and the charge odd on a plane where the
+    potential is 0), then shifted by the box length along each periodic axis."""
+    x = model.particles.x
+    vals = np.asarray(particle_field(model, field), float)
+    mirrors = _mirrors(model)
+    if mirrors:
+        odd = _odd_planes(model) if field in ("phi", "E", "q") else [False] * len(mirrors)
+        xs, vs = [x], [vals]
+        for k in range(1, 1 << len(mirrors)):
+            y, w = x.copy(), vals.copy()
+            for b, (a, val) in enumerate(mirrors):
+                if k >> b & 1:
+                    y[:, a] = 2.0 * val - y[:, a]
+                    if w.ndim == 2:
+                        w[:, a] = -w[:, a]
+                    if odd[b]:
+                        w = -w
+            xs.append(y)
+            vs.append(w)
+        x, vals = np.concatenate(xs), np.concatenate(vs)
+    box = getattr(model, "box", None)
+    if box is not None and hasattr(box, "periodic"):
+        L = box.length
+        for d in range(x.shape[1]):
+            if box.periodic(d):
+                shift = np.zeros(x.shape[1])
+                shift[d] = L[d]
+                x = np.concatenate([x, x - shift, x + shift])
+                vals = np.concatenate([vals, vals, vals])
+    return x, vals
 
 
 def line_profile(model, start, end, n=50, field="p"):

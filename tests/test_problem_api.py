@@ -198,3 +198,28 @@ def test_a_term_of_ones_own_joins_the_step():
     x, v = sim.model.particles.x, sim.model.particles.v
     core = np.abs(x[:, 1] - 0.5) < 0.3
     assert np.mean(v[core, 0]) == pytest.approx(2.0 * sim.model.time, rel=0.02)
+
+
+def test_samples_take_the_images_across_periodic_sides_and_symmetry_planes():
+    """On a periodic side a sample sees the particles across it (v_x = sin 2 pi x / L
+    reads 0 at x = 0, where the particles on one side alone give more than 0.2); on a
+    symmetry plane with phi = 0 the potential is odd (0 on the plane, E normal to it)."""
+    from sphehd import diagnostics as dg
+    box = pb.Domain((0.0, 0.0), (1.0, 1.0), {"x-": "periodic", "x+": "periodic"})
+    sim = pb.build(box, 1.0 / 20, [Fluid(rho=1.0, mu=1.0)], 0.01,
+                   initial={"v": lambda x: np.stack([np.sin(2 * np.pi * x[:, 0]),
+                                                     0.0 * x[:, 0]], axis=1)})
+    m = sim.model
+    v = dg.sample(m, [(0.0, 0.5), (0.25, 0.5)], "v")
+    one_side = dg.shepard_points(m.particles.x, m.particles.v, np.array([[0.0, 0.5]]),
+                                 m.h, m.kind)[0, 0]
+    assert one_side > 0.2
+    assert abs(v[0, 0]) < 1e-9 and v[1, 0] == pytest.approx(1.0, rel=0.05)
+    half = pb.Domain((0.0, 4.0), (8.0, 8.0), {"y-": pb.Side("symmetry", potential=0.0),
+                                              "y+": pb.Side(potential=4.0)})
+    sim = pb.build(half, DX, [OIL], 0.02, physics=["ehd"])
+    sim.run()
+    phi = dg.sample(sim.model, [(4.0, 4.0), (4.0, 5.0)], "phi")
+    E = dg.sample(sim.model, [(4.0, 4.0)], "E")[0]
+    assert abs(phi[0]) < 1e-9 and phi[1] == pytest.approx(1.0, rel=1e-3)
+    assert E[1] == pytest.approx(-1.0, rel=1e-3) and abs(E[0]) < 1e-9
