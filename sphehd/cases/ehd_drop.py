@@ -407,12 +407,33 @@ by -0.7 % (SD1), +1.3 % (SD2) and -1.2 % (SD4). The SD1, SD2 and SD4 runs at 240
 docs/status.md use 0.05."""
 
 
+def _fluids_physics(p: Params):
+    """The two Fluids (bulk, drop), the physics by name and the capillary period T2."""
+    eps_d, cond_d, eps_b, cond_b, gamma, _ = materials(p)
+    fluids = [Fluid(rho=p.rho_b, mu=p.mu_b, eps=eps_b, cond=cond_b),
+              Fluid(rho=p.rho_d, mu=p.mu_d, eps=eps_d, cond=cond_d)]
+    physics = ["surface_tension"]
+    if p.E0 > 0:
+        physics.append("ehd" if p.mode == "leaky" else "ehd_perfect")
+    return fluids, physics, an.capillary_period(p.rho_d, p.rho_b, p.R_drop, gamma)
+
+
+def _finish(sim, p: Params, c, T2, overridden):
+    """What both builds keep: the centre, T2, the initial area, the steady test."""
+    sim.case_data.update(center=c, T2=T2, area0=dg.area(sim.model), t_steady=None)
+    if overridden:
+        sim.notes.append("preset values overridden by: " + ", ".join(overridden))
+    if p.steady_stop:
+        sim.stop_when = steady_test
+    return sim
+
+
 def _build_symmetric(p: Params, numerics) -> Simulation:
     """The drop in 3D or on part of its box (``dim``, ``symmetry``): built with the
     problem builder, the sphere (circle) on relaxed shells, the field along y; with the
     plane y = c a symmetry side, the potential is odd about it (0 there, E0 L/2 on the
     top electrode)."""
-    eps_d, cond_d, eps_b, cond_b, gamma, overridden = materials(p)
+    gamma, overridden = materials(p)[4:]
     L = p.L_over_R * p.R_drop
     dx = L / p.resolution
     c = np.full(p.dim, L / 2)
@@ -425,12 +446,7 @@ def _build_symmetric(p: Params, numerics) -> Simulation:
         sides["y+"] = pb.Side(pressure=0.0, potential=sides.get("y+", pb.Side()).potential)
     domain = symmetric_domain((0.0,) * p.dim, (L,) * p.dim, c, axes, sides,
                               plane_potential={1: 0.0} if p.E0 > 0 else None)
-    fluids = [Fluid(rho=p.rho_b, mu=p.mu_b, eps=eps_b, cond=cond_b),
-              Fluid(rho=p.rho_d, mu=p.mu_d, eps=eps_d, cond=cond_d)]
-    T2 = an.capillary_period(p.rho_d, p.rho_b, p.R_drop, gamma)
-    physics = ["surface_tension"]
-    if p.E0 > 0:
-        physics.append("ehd" if p.mode == "leaky" else "ehd_perfect")
+    fluids, physics, T2 = _fluids_physics(p)
 
     def rec(s):
         m = s.model
@@ -447,13 +463,8 @@ def _build_symmetric(p: Params, numerics) -> Simulation:
     sim = pb.build(domain, dx, fluids, p.t_end, shapes=[Sphere(tuple(c), p.R_drop)],
                    physics=physics, gamma=gamma, numerics=numerics, params=p,
                    record=(), field_ramp=p.ramp_periods * T2)
-    sim.case_data.update(center=c, T2=T2, area0=dg.area(sim.model), t_steady=None)
-    if overridden:
-        sim.notes.append("preset values overridden by: " + ", ".join(overridden))
     sim.add_callback(rec, every_time=T2 / 40, name="series")
-    if p.steady_stop:
-        sim.stop_when = steady_test
-    return sim
+    return _finish(sim, p, c, T2, overridden)
 
 
 def build(p: Params, numerics=None) -> Simulation:
@@ -462,7 +473,7 @@ def build(p: Params, numerics=None) -> Simulation:
     if numerics is not None and numerics.potential_operator == "ghost_fluid" and p.E0 > 0:
         import warnings
         warnings.warn(GHOST_FLUID_WARNING, stacklevel=2)
-    eps_d, cond_d, eps_b, cond_b, gamma, overridden = materials(p)
+    gamma, overridden = materials(p)[4:]
     L = p.L_over_R * p.R_drop
     dx = L / p.resolution
     c = np.array([L / 2, L / 2])
@@ -476,12 +487,7 @@ def build(p: Params, numerics=None) -> Simulation:
     sides = {"y-": pb.Side(potential=0.0 if p.E0 > 0 else None),
              "y+": pb.Side(pressure=0.0 if p.pressure_bc == "dirichlet_top" else None,
                            potential=p.E0 * L if p.E0 > 0 else None)}
-    fluids = [Fluid(rho=p.rho_b, mu=p.mu_b, eps=eps_b, cond=cond_b),
-              Fluid(rho=p.rho_d, mu=p.mu_d, eps=eps_d, cond=cond_d)]
-    T2 = an.capillary_period(p.rho_d, p.rho_b, p.R_drop, gamma)
-    physics = ["surface_tension"]
-    if p.E0 > 0:
-        physics.append("ehd" if p.mode == "leaky" else "ehd_perfect")
+    fluids, physics, T2 = _fluids_physics(p)
     relay = [Relay(p.relay_every, steps=p.relay_steps, width=p.relay_width,
                    relax=p.relay_relax)] if p.relay_every > 0 else []
 
@@ -500,12 +506,7 @@ def build(p: Params, numerics=None) -> Simulation:
                    physics=physics, gamma=gamma, numerics=numerics, params=p,
                    record=(rec,), record_dt=T2 / 40, field_ramp=p.ramp_periods * T2,
                    extra_terms=relay, potential_levelset=_drop_levelset)
-    sim.case_data.update(center=c, T2=T2, area0=dg.area(sim.model), t_steady=None)
-    if overridden:
-        sim.notes.append("preset values overridden by: " + ", ".join(overridden))
-    if p.steady_stop:
-        sim.stop_when = steady_test
-    return sim
+    return _finish(sim, p, c, T2, overridden)
 
 
 def _periods(sim):
