@@ -29,10 +29,11 @@ def drop_mask(model):
     return model.particles.phase == 1
 
 
-def unfold(x, mirrors, vectors=()):
+def unfold(x, mirrors, vectors=(), odd=()):
     """``x`` (n, dim) and its mirror images across each of the planes ``mirrors``
     ((axis, value) pairs) and their combinations (2^k copies, ``x`` first); each array
-    of ``vectors`` is repeated with its mirrored components reversed. No mirrors: the
+    of ``vectors`` is repeated with its mirrored components reversed, and negated as a
+    whole across a plane whose flag in ``odd`` is true (an odd field). No mirrors: the
     arrays themselves."""
     if not mirrors:
         return (x,) + tuple(vectors)
@@ -46,6 +47,8 @@ def unfold(x, mirrors, vectors=()):
                 for w in ws:
                     if w.ndim == 2:
                         w[:, a] = -w[:, a]
+                    if b < len(odd) and odd[b]:
+                        w *= -1.0
         xs.append(y)
         for lst, w in zip(vs, ws):
             lst.append(w)
@@ -510,10 +513,7 @@ def sample(model, points, field="p"):
     join the average, so it is the whole problem's value there; at a wall it is
     one-sided."""
     x, vals = field_images(model, field)
-    points = np.atleast_2d(np.asarray(points, float))
-    flat = np.ascontiguousarray(vals.reshape(vals.shape[0], -1))
-    out = shepard_points(x, flat, points, model.h, model.kind)
-    return out.reshape((points.shape[0],) + vals.shape[1:])
+    return shepard_at(x, vals, points, model.h, model.numerics.kernel)
 
 
 def _odd_planes(model):
@@ -532,24 +532,10 @@ def field_images(model, field):
     each symmetry plane and each combination of planes (vector components normal to a
     plane reversed; the potential, its field and the charge odd on a plane where the
     potential is 0), then shifted by the box length along each periodic axis."""
-    x = model.particles.x
-    vals = np.asarray(particle_field(model, field), float)
     mirrors = _mirrors(model)
-    if mirrors:
-        odd = _odd_planes(model) if field in ("phi", "E", "q") else [False] * len(mirrors)
-        xs, vs = [x], [vals]
-        for k in range(1, 1 << len(mirrors)):
-            y, w = x.copy(), vals.copy()
-            for b, (a, val) in enumerate(mirrors):
-                if k >> b & 1:
-                    y[:, a] = 2.0 * val - y[:, a]
-                    if w.ndim == 2:
-                        w[:, a] = -w[:, a]
-                    if odd[b]:
-                        w = -w
-            xs.append(y)
-            vs.append(w)
-        x, vals = np.concatenate(xs), np.concatenate(vs)
+    odd = _odd_planes(model) if mirrors and field in ("phi", "E", "q") else ()
+    x, vals = unfold(model.particles.x, mirrors,
+                     (np.asarray(particle_field(model, field), float),), odd)
     box = getattr(model, "box", None)
     if box is not None and hasattr(box, "periodic"):
         L = box.length
