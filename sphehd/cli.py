@@ -269,10 +269,10 @@ def main(argv=None):
                         raise unknown_key(c, known, what="validation case")
             out = args.out or f"runs/validate-{tier_name}"
             if args.record_regression:
-                # two perturbed runs per metric for the CI tier, one for the longer tiers
-                _, failed = va_mod.record_regression(
-                    tier_name, out, cases=cases,
-                    seeds=(1, 2, 3, 4) if tier_name == "quick" else (1,))
+                # four perturbed runs per regression metric in every tier: the long EHD
+                # drop runs spread by 3x more over four seeds than over one
+                _, failed = va_mod.record_regression(tier_name, out, cases=cases,
+                                                     seeds=(1, 2, 3, 4))
                 if failed:
                     print(f"validate: runs failed, not recorded: {', '.join(failed)}",
                           file=sys.stderr)

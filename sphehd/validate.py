@@ -332,7 +332,7 @@ def verdicts(rows):
     return counts, [r["name"] for r in rows if r["status"] != "ok"]
 
 
-def record_regression(tier, out, cases=None, seeds=(1, 2), record=RECORD):
+def record_regression(tier, out, cases=None, seeds=(1, 2, 3, 4), record=RECORD):
     """Run each run of ``tier`` into ``out`` as it is, and the runs with regression
     metrics once more per seed with perturbed positions; write value and noise (the
     largest change a perturbation made) of every regression metric to ``record`` under
@@ -374,14 +374,18 @@ def record_regression(tier, out, cases=None, seeds=(1, 2), record=RECORD):
             else:
                 metrics[m] = {"value": v0, "noise": 0.0}
         entries[run.name] = {"commit": commit, "params": run.params, "metrics": metrics,
-                             "wall_s": wall, "date": datetime.date.today().isoformat()}
+                             "seeds": list(seeds), "wall_s": wall,
+                             "date": datetime.date.today().isoformat()}
         print(f"record {tier}/{run.name}: " + ", ".join(
             f"{k} {v['value']!r} (noise {v['noise']:.2g})" for k, v in metrics.items()),
             flush=True)
-    data[tier] = entries
+    # read again: another recording process may have written other runs meanwhile
+    data = read_record(record)
+    data[tier] = {**data.get(tier, {}), **{k: v for k, v in entries.items()
+                                          if k in {r.name for r in selected(tier, cases)}}}
     data.pop("perturbation", None)
     data.setdefault("perturbations", {})[tier] = {
-        "amplitude_dx": PERTURBATION, "seeds": list(seeds), "noise_factor": NOISE_FACTOR}
+        "amplitude_dx": PERTURBATION, "noise_factor": NOISE_FACTOR}
     atomic_write_bytes(record, (json.dumps(data, indent=1, sort_keys=True) + "\n").encode())
     return entries, failed
 
