@@ -113,3 +113,24 @@ def circulation_inner_ratio(pr, h, a) -> float:
     den = float(np.dot(pr["vr_0_stokes"][inner], pr["vr_0_stokes"][inner]))
     return float(np.dot(pr["vr_0"][inner], pr["vr_0_stokes"][inner]) / den) if den > 0 \
         else float("nan")
+
+
+def profile_metrics(x, v, f_e, vol, center, a, h, U, eps_b, E0, S, R, box_circulation=np.nan,
+                    box_stress=np.nan):
+    """SPEC V4's profiles of a state about the drop's ``center`` and their measures:
+    (profiles, metrics). ``circulation_inner_ratio`` is the least-squares factor c of
+    v_r(theta = 0) ~ c v_r,Stokes over the interior r < a - 2h, away from the smeared
+    interface (so a measure of the circulation's strength that the interface width does
+    not lower); ``tangential_stress_ratio`` the electric force's tangential moment
+    (``f_e`` per unit volume; None: not measured) against the sharp interface's; the
+    ``_box`` values divide by the box theory's factors (:mod:`sphehd.drop_theory`: the
+    interior flow's n = 2 mode has the unbounded radial shape, so only the amplitude
+    changes)."""
+    pr = circulation_profiles(x, v, center, a, h, U)
+    out = {"circulation_inner_ratio": circulation_inner_ratio(pr, h, a)}
+    out["circulation_inner_ratio_box"] = out["circulation_inner_ratio"] / box_circulation
+    if f_e is not None:
+        out["tangential_stress_ratio"] = tangential_stress_ratio(x, f_e, vol, center, a,
+                                                                 eps_b, E0, S, R)
+        out["tangential_stress_ratio_box"] = out["tangential_stress_ratio"] / box_stress
+    return pr, out

@@ -582,3 +582,57 @@ def oscillation_period(t, D):
     """Mean time between successive maxima of D (nan with fewer than two)."""
     k = np.nonzero((D[1:-1] > D[:-2]) & (D[1:-1] >= D[2:]))[0] + 1
     return float(np.mean(np.diff(t[k]))) if len(k) >= 2 else float("nan")
+
+
+# ---------------------------------------------------------------- time series of a run
+
+def last_periods(t, T):
+    """(last, prev): masks of the samples in the last period T of the series' times ``t``
+    and in the one before; None with fewer than 10 samples."""
+    t = np.asarray(t)
+    if len(t) < 10:
+        return None
+    last = t > t[-1] - T
+    return last, (t > t[-1] - 2 * T) & ~last
+
+
+def periodic_steady(t, D, drift, T):
+    """SPEC V3's steady-state test on a series D(t): the mean over the last period T
+    within 1 % of the mean over the period before, the peak-to-peak over the last period
+    at most 2 % of |mean|, and the final ``drift`` (of the centroid, in drop radii) at
+    most 0.02."""
+    got = last_periods(t, T)
+    if got is None:
+        return False
+    last, prev = got
+    if not last.any() or not prev.any():
+        return False
+    D = np.asarray(D)
+    m_last, m_prev = np.mean(D[last]), np.mean(D[prev])
+    return bool(abs(m_last - m_prev) <= 0.01 * abs(m_last)
+                and np.ptp(D[last]) <= 0.02 * abs(m_last) and drift <= 0.02)
+
+
+def before_drift(t, drift, series, T, limit=0.5):
+    """The first time ``t_drift`` at which ``drift`` (the centroid's, in drop radii)
+    exceeds ``limit`` (NaN if never), and the mean of each series of ``series`` (name ->
+    array) over the last period T before it (over the final period if it never does),
+    as ``<name>_before_drift``."""
+    t = np.asarray(t)
+    over = np.nonzero(np.asarray(drift) > limit)[0]
+    t_d = float(t[over[0]]) if over.size else np.nan
+    t_end = t_d if over.size else float(t[-1])
+    sel = (t > t_end - T) & ((t < t_end) if over.size else (t <= t_end))
+    out = {"t_drift": t_d}
+    for k, v in series.items():
+        out[f"{k}_before_drift"] = float(np.mean(np.asarray(v)[sel])) if sel.any() \
+            else np.nan
+    return out
+
+
+def finite_mean(v):
+    """Mean of the finite entries (NaN for none: a series that began after a resume is
+    NaN before)."""
+    v = np.asarray(v, float)
+    v = v[np.isfinite(v)]
+    return float(np.mean(v)) if v.size else np.nan

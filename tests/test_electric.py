@@ -374,25 +374,20 @@ def test_D_before_drift_stops_at_the_drift_limit():
     """D_before_drift and u_theta_45_before_drift average D and u_theta_45 over the last
     T2 before the centroid drifts half a radius (the wall-contact part after it is left
     out); NaN t_drift without drift."""
-    from types import SimpleNamespace
-
-    from sphehd.cases.ehd_drop import DRIFT_LIMIT, _before_drift
+    from sphehd.cases.ehd_drop import DRIFT_LIMIT
+    from sphehd.diagnostics import before_drift
     t = np.linspace(0.0, 300.0, 3001)
     cx = 2.0 - 0.5 * 1e-3 * np.exp(t / 30.0)          # drifts half a radius at ~207 s
     D = np.where(cx > 2.0 - DRIFT_LIMIT * 0.5, -0.2, 0.3)
-    sim = SimpleNamespace(case_data={"center": (2.0, 2.0), "T2": 23.0},
-                          params=SimpleNamespace(R_drop=0.5))
     # the circulation reverses once the drop sits against the wall
     u = np.where(cx > 2.0 - DRIFT_LIMIT * 0.5, 0.02, -0.001)
-    s = {"t": t, "D": D, "u_theta_45": u, "centroid_x": cx,
-         "centroid_y": np.full_like(t, 2.0)}
-    got = _before_drift(sim, s)
+    got = before_drift(t, np.abs(cx - 2.0) / 0.5, {"D": D, "u_theta_45": u}, 23.0,
+                       DRIFT_LIMIT)
     t_expect = 30.0 * np.log(DRIFT_LIMIT * 0.5 / (0.5 * 1e-3))
     assert abs(got["t_drift"] - t_expect) < 0.2
     assert abs(got["D_before_drift"] + 0.2) < 1e-12
     assert abs(got["u_theta_45_before_drift"] - 0.02) < 1e-12
-    s["centroid_x"] = np.full_like(t, 2.0)
-    got = _before_drift(sim, s)
+    got = before_drift(t, np.zeros_like(t), {"D": D}, 23.0, DRIFT_LIMIT)
     assert np.isnan(got["t_drift"]) and abs(got["D_before_drift"] - 0.3) < 1e-12
 
 

@@ -15,13 +15,8 @@ section 9 (gamma = 1 N/m for SD1-SD4, 3 N/m for SD5); explicit ``eps_d``, ``cond
 ``eps_d``/``cond_d`` is an error). A material value left unset comes from the preset.
 
 ``ramp_periods`` > 0 switches the field on gradually: E0^2 rises linearly over that many
-T2 (the default 0 is the step field of SPEC V3 and Basilisk). Measured on SD1 at 240:
-with a ramp of one T2 the peak-to-peak of D over the second and third
-periods (t = 42-83 s and 83-124 s) falls from 0.0327 and 0.0122 to 0.0084 and 0.0066,
-but what is left decays only by a factor 0.8 per period, so the steady test is not
-passed sooner. (The step field's ringing is physical: Basilisk's SD1 series rings the
-same way and is steady by the test only from about t = 220 s.) The
-steady test starts at the later of 3 T2 and the ramp's end plus 2 T2.
+T2 (the default 0 is the step field of SPEC V3 and Basilisk; docs/decisions.md says why);
+the steady test then starts at the ramp's end plus 2 T2 if that is later than 3 T2.
 
 Runs until D is steady by SPEC V3's test (t >= 3 T2, T2 = 2 pi sqrt((rho_d + rho_b) a^3 /
 (6 gamma)); the mean of D over the last period within 1 % of the mean over the period
@@ -48,7 +43,7 @@ the last T2 before the centroid first drifts half a radius: the R < S drops drif
 sideways, SPEC V3; ``circulation`` is then read before the drift),
 ``circulation_inner_ratio``
 (the circulation inside the drop against SPEC V4's Stokes flow, away from the smeared
-interface: :func:`_profile_metrics`), ``tangential_stress_ratio`` (the electric force's
+interface: :func:`sphehd.circulation.profile_metrics`), ``tangential_stress_ratio`` (the electric force's
 tangential moment against the sharp-interface stress,
 :func:`sphehd.circulation.tangential_stress_ratio`);
 ``gap_pole`` and ``gap_equator`` (the final radial gap, in dx, between the drop's and the
@@ -65,11 +60,9 @@ why: slow flow under the capillary time step).
 
 ``relay_every`` (experimental, :mod:`sphehd.physics.relay`) re-lays the interface band
 on rows parallel to the fitted boundary every so many seconds, spread over
-``relay_steps`` steps (0: 80 % of the interval) and with the density around the band
-evened by ``relay_relax`` Fickian iterations. It keeps the first rows' gaps near 1 dx
-in the Stokes regime (mu = 10, resolution 160, E0 = 0.25: D / D_2D_box 0.966 / 1.011 for
-SD1 and 0.993 / 1.027 for SD4, contour / moments); it cannot keep up
-with the presets' mu = 1 circulations (SD4 re-laid every second: D -12 %).
+``relay_steps`` steps and with the density around the band evened by ``relay_relax``
+Fickian iterations; it keeps the first rows' gaps near 1 dx in the Stokes regime
+(docs/validation.md), not under the presets' mu = 1 circulations.
 
 Tolerances (SD1 defaults; the D reference and bound follow the preset: 7 % for SD1-SD3,
 15 % for SD4-SD5 at resolution 240):
@@ -84,16 +77,15 @@ import numpy as np
 
 from .. import analytical as an
 from .. import diagnostics as dg
-from ..circulation import (circulation_inner_ratio, circulation_profiles,
-                           sharp_tangential_stress, surface_u_theta, tangential_stress_ratio)
-from ..box_theory import drop_in_box_linear
-from ..materials import Fluid
+from .. import problem as pb
+from ..circulation import profile_metrics, surface_u_theta
+from ..drop_theory import drop_reference
+from ..layout import Sphere
+from ..materials import Fluid, dielectric_pair
 from ..params import ConfigError, param
 from ..physics.ghost_fluid import star_levelset
 from ..physics.relay import Relay
 from ..simulation import Simulation
-from .. import problem as pb
-from ..layout import Sphere
 from ._common import (SLOW_FLOW_SHIFT, SLOW_FLOW_SHIFT_REASON, SYMMETRY, SYMMETRY_DOC,
                       Tolerance, drop_particles, symmetric_domain, symmetry_axes,
                       tolerance_table_doc)
@@ -199,59 +191,13 @@ class Params:
                               f"{self.resolution / self.L_over_R:.3g})")
 
 
-RATIO_RANGE = (1e-6, 1e6)
-
-
 def materials(p: Params):
-    """(eps_d, cond_d, eps_b, cond_b, gamma, overridden keys) from preset and overrides
-    (SPEC 11); ConfigError when the combination is incomplete or contradictory."""
-    base = PRESETS.get(p.preset, (None,) * 5)
-    names = ("eps_d", "cond_d", "eps_b", "cond_b", "gamma")
-    vals = dict(zip(names, base))
-    overridden = []
-    for k in ("eps_b", "cond_b", "gamma"):
-        if getattr(p, k) is not None:
-            vals[k] = getattr(p, k)
-            overridden.append(k)
-    ratio = p.S is not None or p.R_ratio is not None
-    if ratio:
-        if p.S is None or p.R_ratio is None:
-            raise ConfigError("parameters 'S' and 'R_ratio' go together: give both "
-                              f"or neither (S = {p.S!r}, R_ratio = {p.R_ratio!r})")
-        if p.eps_d is not None or p.cond_d is not None:
-            raise ConfigError("give either 'S' and 'R_ratio' or 'eps_d' and 'cond_d', not "
-                              "both (SPEC 11)")
-        vals["eps_d"] = p.S * vals["eps_b"]
-        vals["cond_d"] = p.R_ratio * vals["cond_b"]
-        overridden += ["S", "R_ratio"]
-    else:
-        for k in ("eps_d", "cond_d"):
-            if getattr(p, k) is not None:
-                vals[k] = getattr(p, k)
-                overridden.append(k)
-    missing = [k for k in names if vals[k] is None]
-    if missing:
-        raise ConfigError(f"preset {p.preset!r}: parameter(s) {', '.join(missing)} must be "
-                          "given (or choose a preset sd1...sd5)")
-    if p.mode == "leaky":
-        for k in ("cond_d", "cond_b"):
-            if vals[k] <= 0:
-                raise ConfigError(f"parameter {k!r} = {vals[k]!r} S/m: a leaky dielectric "
-                                  "needs a conductivity > 0; for perfect dielectrics (no "
-                                  "conduction) use mode=perfect")
-    # property ratios the linear systems can carry in double precision (the fuzzing drew
-    # cond_b = 2e-232 against cond_d = 0.46; the potential matrix then lost its coarse
-    # diagonals to underflow); a perfect dielectric's conductivities do not enter
-    pairs = [("eps_d", "eps_b", "S = eps_d/eps_b")]
-    if p.mode == "leaky":
-        pairs.insert(0, ("cond_d", "cond_b", "R = cond_d/cond_b"))
-    for a, b, what in pairs:
-        ratio = vals[a] / vals[b]
-        if not (RATIO_RANGE[0] <= ratio <= RATIO_RANGE[1]):
-            raise ConfigError(f"parameters {a!r} and {b!r}: {what} = {ratio:.3g} is outside "
-                              f"the allowed range [{RATIO_RANGE[0]:g}, {RATIO_RANGE[1]:g}]")
-    return (vals["eps_d"], vals["cond_d"], vals["eps_b"], vals["cond_b"], vals["gamma"],
-            overridden)
+    """(eps_d, cond_d, eps_b, cond_b, gamma, overridden keys) from the preset and the
+    values given (:func:`sphehd.materials.dielectric_pair`)."""
+    given = {k: getattr(p, k) for k in ("eps_d", "cond_d", "eps_b", "cond_b", "S",
+                                        "R_ratio", "gamma")}
+    return dielectric_pair(PRESETS.get(p.preset, (None,) * 5), given, p.mode,
+                           f"preset {p.preset!r}", " (or choose a preset sd1...sd5)")
 
 
 def ratios(p: Params):
@@ -345,36 +291,6 @@ def dimensionless(p: Params) -> dict:
             "charge_relaxation_time_b": eps_b / cond_b if cond_b > 0 else float("inf")}
 
 
-def _profile_metrics(sim, ref) -> dict:
-    """SPEC V4's profiles of the final state about the drop's centroid (``profiles.csv``)
-    and ``circulation_inner_ratio``: the least-squares factor c of v_r(theta = 0) ~ c
-    v_r,Stokes over the drop's interior r < a - 2h, away from the smeared interface, so a
-    measure of the circulation's strength that the interface width does not lower;
-    ``circulation_inner_ratio_box`` and ``tangential_stress_ratio_box``: the same against
-    the Stokes theory in this box (:mod:`sphehd.box_theory`; the interior flow's n = 2
-    mode has the unbounded radial shape, so only the amplitude changes)."""
-    p = sim.params
-    m = sim.model
-    U = -ref["u_theta_45"]
-    if not U:
-        return {}
-    center = dg.centroid(m)
-    pr = circulation_profiles(m.particles.x, m.particles.v, center, p.R_drop, m.h, U)
-    sim.tables = {"profiles.csv": pr}
-    out = {"circulation_inner_ratio": circulation_inner_ratio(pr, m.h, p.R_drop)}
-    out["circulation_inner_ratio_box"] = out["circulation_inner_ratio"] \
-        / ref["box_circulation_factor"]
-    f_e = m.particles.fields.get("f_e")
-    if f_e is not None:
-        eps_d, cond_d, eps_b, cond_b, _, _ = materials(p)
-        out["tangential_stress_ratio"] = tangential_stress_ratio(
-            m.particles.x, f_e, m.particles.vol, center, p.R_drop,
-            eps_b, p.E0, *ratios(p)[:2])
-        out["tangential_stress_ratio_box"] = out["tangential_stress_ratio"] \
-            / ref["box_tangential_stress_factor"]
-    return out
-
-
 GHOST_FLUID_WARNING = (
     "numerics.potential_operator = 'ghost_fluid' on ehd_drop is experimental: its potential "
     "is more accurate (interior field of SD4 at t = 0, resolution 80: -0.8 % against "
@@ -418,6 +334,29 @@ def _fluids_physics(p: Params):
     return fluids, physics, an.capillary_period(p.rho_d, p.rho_b, p.R_drop, gamma)
 
 
+def _recorder(p: Params, c, symmetric=False):
+    """The series: D (the contour's extents; across symmetry planes the radial extents of
+    the unfolded drop), D_moments, D_interface, the centroid, u_theta_45, max_speed,
+    area_drift and the first rows' gaps (D_interface and the gaps NaN with symmetry)."""
+    def rec(s):
+        m = s.model
+        cen = dg.centroid(m)
+        if symmetric:
+            D, D_i, gaps = dg.deformation_rays(m, c, axis=1), np.nan, {}
+        else:
+            D, D_i = dg.deformation_extent(m, axis=1), dg.deformation_interface(m, axis=1)
+            gaps = dg.first_row_gaps(m.particles.x, m.particles.phase, m.dx, axis=1)
+        row = dict(D=D, D_moments=dg.deformation_moments(m, axis=1)[0], D_interface=D_i,
+                   centroid_x=cen[0], centroid_y=cen[1],
+                   u_theta_45=surface_u_theta(m, c, p.R_drop), max_speed=dg.max_speed(m),
+                   area_drift=dg.area(m) / s.case_data["area0"] - 1.0,
+                   gap_pole=gaps.get("pole", np.nan), gap_equator=gaps.get("equator", np.nan))
+        if p.dim == 3:
+            row["centroid_z"] = cen[2]
+        return row
+    return rec
+
+
 def _finish(sim, p: Params, c, T2, overridden):
     """What both builds keep: the centre, T2, the initial area, the steady test."""
     sim.case_data.update(center=c, T2=T2, area0=dg.area(sim.model), t_steady=None)
@@ -447,23 +386,10 @@ def _build_symmetric(p: Params, numerics) -> Simulation:
     domain = symmetric_domain((0.0,) * p.dim, (L,) * p.dim, c, axes, sides,
                               plane_potential={1: 0.0} if p.E0 > 0 else None)
     fluids, physics, T2 = _fluids_physics(p)
-
-    def rec(s):
-        m = s.model
-        cen = dg.centroid(m)
-        row = dict(t=m.time, D=dg.deformation_rays(m, c, axis=1),
-                   D_moments=dg.deformation_moments(m, axis=1)[0], D_interface=np.nan,
-                   centroid_x=cen[0], centroid_y=cen[1],
-                   u_theta_45=surface_u_theta(m, c, p.R_drop), max_speed=dg.max_speed(m),
-                   area_drift=dg.area(m) / s.case_data["area0"] - 1.0,
-                   gap_pole=np.nan, gap_equator=np.nan)
-        if p.dim == 3:
-            row["centroid_z"] = cen[2]
-        s.record(**row)
     sim = pb.build(domain, dx, fluids, p.t_end, shapes=[Sphere(tuple(c), p.R_drop)],
                    physics=physics, gamma=gamma, numerics=numerics, params=p,
-                   record=(), field_ramp=p.ramp_periods * T2)
-    sim.add_callback(rec, every_time=T2 / 40, name="series")
+                   record=(_recorder(p, c, symmetric=True),), record_dt=T2 / 40,
+                   field_ramp=p.ramp_periods * T2)
     return _finish(sim, p, c, T2, overridden)
 
 
@@ -490,77 +416,28 @@ def build(p: Params, numerics=None) -> Simulation:
     fluids, physics, T2 = _fluids_physics(p)
     relay = [Relay(p.relay_every, steps=p.relay_steps, width=p.relay_width,
                    relax=p.relay_relax)] if p.relay_every > 0 else []
-
-    def rec(s):
-        m = s.model
-        cen = dg.centroid(m)
-        gaps = dg.first_row_gaps(m.particles.x, m.particles.phase, m.dx, axis=1)
-        return dict(D=dg.deformation_extent(m, axis=1),
-                    D_moments=dg.deformation_moments(m, axis=1)[0],
-                    D_interface=dg.deformation_interface(m, axis=1),
-                    centroid_x=cen[0], centroid_y=cen[1],
-                    u_theta_45=surface_u_theta(m, c, p.R_drop), max_speed=dg.max_speed(m),
-                    area_drift=dg.area(m) / s.case_data["area0"] - 1.0,
-                    gap_pole=gaps["pole"], gap_equator=gaps["equator"])
     sim = pb.build(pb.Domain((0.0, 0.0), (L, L), sides), dx, fluids, p.t_end, layout=parts,
                    physics=physics, gamma=gamma, numerics=numerics, params=p,
-                   record=(rec,), record_dt=T2 / 40, field_ramp=p.ramp_periods * T2,
+                   record=(_recorder(p, c),), record_dt=T2 / 40,
+                   field_ramp=p.ramp_periods * T2,
                    extra_terms=relay, potential_levelset=_drop_levelset)
     return _finish(sim, p, c, T2, overridden)
-
-
-def _periods(sim):
-    s = sim.series_arrays()
-    t = s["t"]
-    if len(t) < 10:
-        return None
-    T2 = sim.case_data["T2"]
-    last = t > t[-1] - T2
-    prev = (t > t[-1] - 2 * T2) & ~last
-    return s, last, prev
 
 
 DRIFT_LIMIT = 0.5    # centroid drift (in drop radii) after which D is taken as disturbed
 
 
-def _before_drift(sim, s) -> dict:
-    """D averaged over the last T2 before the centroid first drifts DRIFT_LIMIT radii.
-
-    The R < S drops (SD4, SD5) carry a growing symmetry-breaking sideways drift (SPEC
-    V3; Basilisk's harmonic-mean SD5 run drifts too). Once the drop has drifted a
-    radius or two it meets a wall and the final-period D measures the wall contact,
-    not the drop. ``t_drift`` is the first time the drift exceeds the limit (NaN if it
-    never does; ``D_before_drift`` is then the final-period mean, like ``D``)."""
-    t = s["t"]
-    c = sim.case_data["center"]
-    drift = np.hypot(s["centroid_x"] - c[0], s["centroid_y"] - c[1]) / sim.params.R_drop
-    over = np.nonzero(drift > DRIFT_LIMIT)[0]
-    t_d = float(t[over[0]]) if over.size else np.nan
-    t_end = t_d if over.size else float(t[-1])
-    sel = (t > t_end - sim.case_data["T2"]) & ((t < t_end) if over.size else (t <= t_end))
-    if not sel.any():
-        return {"t_drift": t_d, "D_before_drift": np.nan, "u_theta_45_before_drift": np.nan}
-    return {"t_drift": t_d, "D_before_drift": float(np.mean(s["D"][sel])),
-            "u_theta_45_before_drift": float(np.mean(s["u_theta_45"][sel]))}
-
-
 def steady_test(sim) -> bool:
-    """SPEC V3's steady-state test, evaluated on the recorded D series."""
-    p = sim.params
-    if sim.model.time < max(3.0, p.ramp_periods + 2.0) * sim.case_data["T2"]:
+    """SPEC V3's steady-state test on the recorded D series, from 3 T2 (or the field
+    ramp's end plus 2 T2) on."""
+    p, T2 = sim.params, sim.case_data["T2"]
+    if sim.model.time < max(3.0, p.ramp_periods + 2.0) * T2:
         return False
-    got = _periods(sim)
-    if got is None:
-        return False
-    s, last, prev = got
-    if not last.any() or not prev.any():
-        return False
-    m_last, m_prev = np.mean(s["D"][last]), np.mean(s["D"][prev])
-    p2p = np.ptp(s["D"][last])
+    s = sim.series_arrays()
     c = sim.case_data["center"]
-    drift = np.hypot(s["centroid_x"][-1] - c[0], s["centroid_y"][-1] - c[1]) / p.R_drop
-    ok = (abs(m_last - m_prev) <= 0.01 * abs(m_last) and p2p <= 0.02 * abs(m_last)
-          and drift <= 0.02)
+    drift = np.hypot(s["centroid_x"][-1] - c[0], s["centroid_y"][-1] - c[1]) / p.R_drop \
+        if len(s["t"]) else np.inf
+    ok = dg.periodic_steady(s["t"], s["D"], drift, T2)
     if ok and sim.case_data["t_steady"] is None:
         sim.case_data["t_steady"] = sim.model.time
     return ok
@@ -568,100 +445,64 @@ def steady_test(sim) -> bool:
 
 def reference(p: Params) -> dict:
     eps_d, cond_d, eps_b, cond_b, gamma, _ = materials(p)
-    S, R, M = ratios(p)
-    ca = an.ca_e(eps_b, p.E0, p.R_drop, gamma)
-    out = {"D_2D": an.D_2D(S, R, ca), "D_taylor_3d": an.D_taylor_3d(S, R, M, ca),
-           "Ca_E": ca, "circulation": an.circulation_direction(S, R),
-           "u_theta_45": -an.circulation_U(eps_b, p.E0, p.R_drop, p.mu_b, S, R, M),
-           "oscillation_period": an.capillary_period(p.rho_d, p.rho_b, p.R_drop, gamma)}
-    # an estimate of what the box does to the Stokes circulation (SPEC V4 is unbounded):
-    # no-slip circles of radius L/2 and L/sqrt(2) bracket the square's walls, and the
-    # electrodes' first image changes the field at the drop by the factor of
-    # inclusion_interior_field_box, so the electric stress by its square
-    L = p.L_over_R * p.R_drop
-    image = an.inclusion_interior_field_box(1.0, R, p.R_drop, L) \
-        / an.inclusion_interior_field(1.0, R)
-    out["u_theta_45_box_range"] = [
-        out["u_theta_45"] * image**2 * an.circulation_confinement(b / p.R_drop, M)
-        for b in (L / 2, L / np.sqrt(2))]
-    # the same small-deformation theory in this box (walls no-slip, electrodes top and
-    # bottom, insulating sides): sphehd.box_theory, exact to 1e-5
-    box = drop_in_box_linear(S, R, M, p.L_over_R)
-    out["D_2D_box"] = box["D_extents"] * ca
-    out["u_theta_45_box"] = box["u_theta_45"] * eps_b * p.E0**2 * p.R_drop / p.mu_b
-    # the box's circulation and tangential electric stress over their unbounded values
-    T = sharp_tangential_stress(1.0, 1.0, S, R)
-    out["box_circulation_factor"] = out["u_theta_45_box"] / out["u_theta_45"] \
-        if out["u_theta_45"] else np.nan
-    out["box_tangential_stress_factor"] = box["f_t2"] / T if T else np.nan
-    if p.dim == 3:
-        # a sphere: Taylor's (1966) deformation and surface velocity, unbounded (the 2D
-        # box theory does not apply)
-        out["u_theta_45"] = an.surface_velocity_taylor_3d(eps_b, p.E0, p.R_drop, p.mu_b,
-                                                          S, R, M)
-        for k in ("u_theta_45_box_range", "D_2D_box", "u_theta_45_box",
-                  "box_circulation_factor", "box_tangential_stress_factor"):
-            out[k] = np.nan if k != "u_theta_45_box_range" else [np.nan, np.nan]
+    out = drop_reference(*ratios(p), eps_b, p.E0, p.R_drop, p.mu_b, gamma, p.rho_d,
+                         p.rho_b, p.L_over_R, p.dim)
     if _is_pure_preset(p):
         out["D_basilisk"] = D_BASILISK[p.preset] if p.E0 == 1.0 else None
         out["D_thesis"] = D_THESIS[p.preset] if p.E0 == 1.0 else None
     return out
 
 
-def _finite_mean(v):
-    """Mean of the finite entries (a series that began after a resume is NaN before)."""
-    v = np.asarray(v, float)
-    v = v[np.isfinite(v)]
-    return float(np.mean(v)) if v.size else np.nan
-
-
 def measure(sim) -> dict:
     p = sim.params
+    m = sim.model
     c = sim.case_data["center"]
     t_steady = sim.case_data["t_steady"]
     ref = reference(p)
-    got = _periods(sim)
     s = sim.series_arrays()
-    if got is not None:
-        _, last, _ = got
-    else:
-        last = np.ones(len(s["t"]), dtype=bool)
+    got = dg.last_periods(s["t"], sim.case_data["T2"])
+    last = got[0] if got is not None else np.ones(len(s["t"]), dtype=bool)
     D = float(np.mean(s["D"][last]))
+    u45 = float(np.mean(s["u_theta_45"][last]))
+
+    def over(v, r):
+        return v / r if r else np.nan
     out = {"D": D, "D_moments": float(np.mean(s["D_moments"][last])),
-           "D_interface": _finite_mean(s["D_interface"][last]) if "D_interface" in s
-           else np.nan,
-           "D_2D": ref["D_2D"], "D_over_D2D": D / ref["D_2D"] if ref["D_2D"] else np.nan,
-           "D_2D_box": ref["D_2D_box"],
-           "D_over_D2D_box": D / ref["D_2D_box"] if ref["D_2D_box"] else np.nan,
-           "Ca_E": ref["Ca_E"], "D_over_Ca_E": D / ref["Ca_E"] if ref["Ca_E"] else np.nan,
+           "D_interface": dg.finite_mean(s["D_interface"][last]),
+           "D_2D": ref["D_2D"], "D_over_D2D": over(D, ref["D_2D"]),
+           "D_2D_box": ref["D_2D_box"], "D_over_D2D_box": over(D, ref["D_2D_box"]),
+           "Ca_E": ref["Ca_E"], "D_over_Ca_E": over(D, ref["Ca_E"]),
            "D_peak": float(s["D"][np.argmax(np.abs(s["D"]))]),
            "D_last_p2p": float(np.ptp(s["D"][last])),
            "t_steady": t_steady if t_steady is not None else np.nan,
            "centroid_drift": float(np.hypot(s["centroid_x"][-1] - c[0],
                                             s["centroid_y"][-1] - c[1]) / p.R_drop),
-           "area_drift": float(s["area_drift"][-1]),
-           "u_theta_45": float(np.mean(s["u_theta_45"][last])),
-           "u_theta_45_theory": ref["u_theta_45"],
-           "u_theta_45_box": ref["u_theta_45_box"],
-           "u_theta_45_over_E0sq": float(np.mean(s["u_theta_45"][last])) / p.E0**2
-           if p.E0 > 0 else np.nan,
+           "area_drift": float(s["area_drift"][-1]), "u_theta_45": u45,
+           "u_theta_45_theory": ref["u_theta_45"], "u_theta_45_box": ref["u_theta_45_box"],
+           "u_theta_45_over_E0sq": u45 / p.E0**2 if p.E0 > 0 else np.nan,
            "oscillation_period": dg.oscillation_period(s["t"], s["D"]),
-           "max_speed": float(s["max_speed"][-1])}
-    for k in ("gap_pole", "gap_equator"):     # the final state's
-        out[k] = float(s[k][-1]) if k in s else np.nan
-    # the re-lays so far (the relay term acts at the first step past each multiple)
-    out["relay_count"] = int(sim.model.time // p.relay_every) if p.relay_every > 0 else 0
-    if p.dim == 2 and p.symmetry == "none":
-        out.update(_profile_metrics(sim, ref))
+           "max_speed": float(s["max_speed"][-1]),
+           "gap_pole": float(s["gap_pole"][-1]), "gap_equator": float(s["gap_equator"][-1]),
+           # the re-lays so far (the relay term acts at the first step past each multiple)
+           "relay_count": int(m.time // p.relay_every) if p.relay_every > 0 else 0}
+    if p.dim == 2 and p.symmetry == "none" and ref["u_theta_45"]:
+        eps_d, cond_d, eps_b, cond_b, _, _ = materials(p)
+        sim.tables["profiles.csv"], prof = profile_metrics(
+            m.particles.x, m.particles.v, m.particles.fields.get("f_e"), m.particles.vol,
+            dg.centroid(m), p.R_drop, m.h, -ref["u_theta_45"], eps_b, p.E0,
+            *ratios(p)[:2], ref["box_circulation_factor"],
+            ref["box_tangential_stress_factor"])
+        out.update(prof)
     if p.dim == 3:
         out["D_taylor_3d"] = ref["D_taylor_3d"]
-        out["D_over_D_taylor"] = D / ref["D_taylor_3d"] if ref["D_taylor_3d"] else np.nan
-        out["D_moments_over_D_taylor"] = out["D_moments"] / ref["D_taylor_3d"] \
-            if ref["D_taylor_3d"] else np.nan
-    out.update(_before_drift(sim, s))
+        out["D_over_D_taylor"] = over(D, ref["D_taylor_3d"])
+        out["D_moments_over_D_taylor"] = over(out["D_moments"], ref["D_taylor_3d"])
+    drift = np.hypot(s["centroid_x"] - c[0], s["centroid_y"] - c[1]) / p.R_drop
+    out.update(dg.before_drift(s["t"], drift, {"D": s["D"], "u_theta_45": s["u_theta_45"]},
+                               sim.case_data["T2"], DRIFT_LIMIT))
     # the drop's own circulation: before its drift when it drifted (after it, the drop
     # sits against a side wall)
-    u = out["u_theta_45"] if np.isnan(out["t_drift"]) else out["u_theta_45_before_drift"]
+    u = u45 if np.isnan(out["t_drift"]) else out["u_theta_45_before_drift"]
     out["circulation"] = "equator_to_pole" if u < 0 else "pole_to_equator"
     if ref.get("D_basilisk"):
         out["D_rel_error"] = D / ref["D_basilisk"] - 1.0
