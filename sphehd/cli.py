@@ -8,6 +8,7 @@
     sphehd sweep CASE --grid KEY=v1,v2 [--grid ...] [--set KEY=VALUE] [--jobs N] [--out DIR]
     sphehd plot RUN_DIR [--field NAME] [--animate] [--out FILE]
     sphehd validate [--quick | --standard | --full] [--cases a,b,...] [--out DIR]
+                    [--numerics KEY=VALUE ...] [--record-regression]
 
 Exit status: 0 ok, 1 run failed (status "failed" in metrics.json) or a validation check
 judged at the run's parameters failed (validate: any judged check failed), 2 invalid input,
@@ -149,6 +150,10 @@ def main(argv=None):
                     help="keep run folders that are complete (the default with --full)")
     va.add_argument("--no-resume", action="store_true",
                     help="with --full: run again even where a run folder is complete")
+    va.add_argument("--numerics", action="append", default=[], metavar="KEY=VALUE",
+                    help="a numerical parameter for every run of the tier (repeatable): "
+                         "measures a candidate default; regression checks then show how "
+                         "far it moves each recorded value")
     va.add_argument("--record-regression", action="store_true",
                     help="measure the tier's regression values and noise (perturbed runs) "
                          "and write them to sphehd/data/regression.json")
@@ -267,8 +272,13 @@ def main(argv=None):
                     if c not in known:
                         from .params import unknown_key
                         raise unknown_key(c, known, what="validation case")
-            out = args.out or f"runs/validate-{tier_name}"
+            numerics = va_mod._numerics(_parse_sets(args.numerics))
+            out = args.out or f"runs/validate-{tier_name}" + "".join(
+                f"-{k}={v}" for k, v in numerics.items())
             if args.record_regression:
+                if numerics:
+                    raise ConfigError("--record-regression records the default numerics; "
+                                      "leave out --numerics")
                 # four perturbed runs per regression metric in every tier: the long EHD
                 # drop runs spread by 3x more over four seeds than over one
                 _, failed = va_mod.record_regression(tier_name, out, cases=cases,
@@ -278,10 +288,14 @@ def main(argv=None):
                           file=sys.stderr)
                 return 1 if failed else 0
             resume = True if args.resume else (False if args.no_resume else None)
-            rows, _ = va_mod.run_validation(out, tier=tier_name, cases=cases, resume=resume)
+            rows, _ = va_mod.run_validation(out, tier=tier_name, cases=cases, resume=resume,
+                                            numerics=numerics)
             counts, bad = va_mod.verdicts(rows)
+            kinds = {k: sum(c["verdict"] == "FAIL" for r in rows for c in r["checks"]
+                            if c["check"] == k) for k in ("validation", "regression")}
             print(f"validate --{tier_name}: {len(rows)} runs, {counts['PASS']} checks pass, "
-                  f"{counts['FAIL']} fail, {counts['NOT JUDGED']} not judged"
+                  f"{counts['FAIL']} fail ({kinds['validation']} validation, "
+                  f"{kinds['regression']} regression), {counts['NOT JUDGED']} not judged"
                   + (f", failed runs: {', '.join(bad)}" if bad else "")
                   + f"; report in {out}/report.html and report.md")
             return 1 if counts["FAIL"] or bad else 0
@@ -307,7 +321,6 @@ def _plot(args):
     if not run_dir.is_dir():
         raise ConfigError(f"plot: {str(run_dir)!r} is not a run folder")
     if args.animate:
-        from .output import load
         if not load(run_dir)["snapshots"]:
             raise ConfigError(f"plot --animate: {str(run_dir)!r} has no snapshots (run with "
                               "--snapshot-every N or --snapshot-dt T)")

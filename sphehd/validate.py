@@ -253,8 +253,9 @@ def regression_checks(run, metrics, entry, run_commit=None):
     return rows
 
 
-def _complete(folder, run):
-    """The metrics of a finished run of ``run`` in ``folder``, or None."""
+def _complete(folder, run, numerics=None):
+    """The metrics of a finished run of ``run`` (with the ``numerics`` keys given) in
+    ``folder``, or None."""
     f = Path(folder) / "metrics.json"
     if not f.is_file():
         return None
@@ -262,14 +263,16 @@ def _complete(folder, run):
         m = json.loads(f.read_text())
     except ValueError:
         return None
-    same = all(m.get("params", {}).get(k) == v for k, v in run.params.items())
+    same = all(m.get("params", {}).get(k) == v for k, v in run.params.items()) and \
+        all(m.get("numerics", {}).get(k) == v for k, v in (numerics or {}).items())
     return m if same and m.get("status") == "ok" and m.get("case") == run.case else None
 
 
-def execute(run, folder, resume=False, setup=None, write=True):
-    """Run ``run`` into ``folder``; return (metrics.json dict, series dict, wall s, resumed)."""
+def execute(run, folder, resume=False, setup=None, write=True, numerics=None):
+    """Run ``run`` into ``folder`` with the ``numerics`` keys (a resolved dict, None: the
+    defaults); return (metrics.json dict, series dict, wall s, resumed)."""
     if resume:
-        done = _complete(folder, run)
+        done = _complete(folder, run, numerics)
         if done is not None:
             # judged again against today's tolerance tables
             mod = get_case(run.case)
@@ -280,7 +283,8 @@ def execute(run, folder, resume=False, setup=None, write=True):
             series = read_series_csv(csv) if csv.is_file() else {}
             return done, series, done.get("wall_s", 0.0), True
     t0 = time.perf_counter()
-    res = run_case(run.case, run.params, out=folder if write else None, overwrite=True,
+    res = run_case(run.case, {**run.params, **(numerics or {})},
+                   out=folder if write else None, overwrite=True,
                    quiet=True, setup=setup, write=write, snapshot_dt=0.0 if write else None)
     if res.get("interrupted"):
         raise KeyboardInterrupt(f"{run.name}: {res['reason']}")
@@ -289,10 +293,15 @@ def execute(run, folder, resume=False, setup=None, write=True):
         time.perf_counter() - t0, False
 
 
-def run_validation(out, tier="quick", cases=None, resume=None, record=RECORD, figures=True):
+def run_validation(out, tier="quick", cases=None, resume=None, record=RECORD, figures=True,
+                   numerics=None):
     """Run ``tier`` (quick, standard or full) into ``out``; write report.md / report.html
     and the figures; return the report rows. ``cases`` limits the runs to these case or
-    run names; ``resume`` (default: True for full) keeps complete run folders."""
+    run names; ``resume`` (default: True for full) keeps complete run folders;
+    ``numerics`` (key -> value) sets numerical parameters in every run, to measure a
+    candidate default on the whole tier: the validation checks judge it, the regression
+    checks show how far it moves each value from the recorded defaults'."""
+    numerics = _numerics(numerics)
     if tier not in TIERS:
         raise ValueError(f"tier {tier!r} not in {sorted(TIERS)}")
     resume = (tier == "full") if resume is None else resume
@@ -301,7 +310,8 @@ def run_validation(out, tier="quick", cases=None, resume=None, record=RECORD, fi
     rec = read_record(record).get(tier, {})
     rows = []
     for run in selected(tier, cases):
-        res, series, wall, resumed = execute(run, out / run.name, resume=resume)
+        res, series, wall, resumed = execute(run, out / run.name, resume=resume,
+                                             numerics=numerics)
         doc = " ".join((get_case(run.case).__doc__ or "").strip().split("\n\n")[0].split())
         checks = list(res["tolerances"]) + regression_checks(
             run, res["metrics"], rec.get(run.name), res.get("commit") if resumed else None)
@@ -314,8 +324,25 @@ def run_validation(out, tier="quick", cases=None, resume=None, record=RECORD, fi
                      "commit": res.get("commit", "unknown")})
     studies = [_study(s, rows, out / "figures" if figures else None)
                for s in STUDIES[tier] if all(any(r["name"] == n for r in rows) for n in s.runs)]
-    write_report(out, tier, rows, studies)
+    write_report(out, tier, rows, studies, numerics)
     return rows, studies
+
+
+def _numerics(sets):
+    """``sets`` (key -> value, strings allowed) resolved against :class:`Numerics`: a
+    ConfigError names a key that is not a numerical parameter, or a value out of range."""
+    if not sets:
+        return {}
+    import dataclasses
+
+    from .numerics import Numerics
+    from .params import resolve, unknown_key
+    names = [f.name for f in dataclasses.fields(Numerics)]
+    for k in sets:
+        if k not in names:
+            raise unknown_key(k, names, what="numerical parameter")
+    resolved = resolve(Numerics, dict(sets))
+    return {k: getattr(resolved, k) for k in sets}
 
 
 def selected(tier, cases=None):
@@ -489,13 +516,15 @@ def _img(path):
     return base64.b64encode(Path(path).read_bytes()).decode() if path else None
 
 
-def write_report(out, tier, rows, studies):
+def write_report(out, tier, rows, studies, numerics=None):
     """``report.md`` (figures as files under ``figures/``) and a self-contained
     ``report.html`` (figures embedded)."""
     out = Path(out)
     stamp = datetime.datetime.now().strftime("%Y-%m-%d %H:%M")
     counts, bad = verdicts(rows)
     head = f"sphehd {__version__} validation, tier {tier} ({git_commit()}, {stamp})"
+    if numerics:
+        head += ", numerics " + ", ".join(f"{k} = {v!r}" for k, v in numerics.items())
     verdict = "PASS" if not counts["FAIL"] and not bad else "FAIL"
     summary = (f"Gate: **{verdict}**. {counts['PASS']} checks pass, {counts['FAIL']} fail, "
                f"{counts['NOT JUDGED']} are not judged (their bound is stated at another "

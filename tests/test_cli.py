@@ -156,6 +156,24 @@ def test_validate_regression_check_fails_on_drift(tmp_path):
     assert [c["at"] for c in failed] == ["no record"]
 
 
+def test_validate_numerics_reach_every_run_and_bad_keys_are_named(tmp_path, capsys):
+    """`--numerics KEY=VALUE` sets a numerical parameter in every run of the tier (the run
+    records it and the report names it); a key that is not one, or a value out of its
+    range, is a named error before any run."""
+    from sphehd.cli import main
+    out = tmp_path / "v"
+    assert main(["validate", "--quick", "--cases", "couette", "--numerics", "cfl=0.2",
+                 "--out", str(out)]) == 0
+    m = json.loads((out / "couette" / "metrics.json").read_text())
+    assert m["numerics"]["cfl"] == 0.2
+    assert "numerics cfl = 0.2" in (out / "report.md").read_text()
+    assert main(["validate", "--quick", "--numerics", "c_kap=1", "--out", str(out)]) == 2
+    assert "unknown numerical parameter 'c_kap'; did you mean 'c_cap'" in \
+        capsys.readouterr().err
+    assert main(["validate", "--quick", "--numerics", "c_cap=5", "--out", str(out)]) == 2
+    assert "'c_cap' = 5.0 is out of range" in capsys.readouterr().err
+
+
 def test_tolerance_is_judged_only_where_it_is_stated():
     """A bound stated at resolution >= 100 is judged at 100 and 200, not at 40; a changed
     physical parameter takes it out of judgement unless the bound is general."""
