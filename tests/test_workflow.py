@@ -119,8 +119,8 @@ def test_a_series_that_appears_after_a_resume_is_padded():
     sim.record(t=2.0, a=7.0, new=3.0)
     assert sim.series["t"] == [0.0, 1.0, 2.0]
     assert np.isnan(sim.series["new"][:2]).all() and sim.series["new"][2] == 3.0
-    from sphehd.cases.ehd_drop import _finite_mean
-    assert _finite_mean(np.array(sim.series["new"])) == 3.0
+    from sphehd.diagnostics import finite_mean
+    assert finite_mean(np.array(sim.series["new"])) == 3.0
 
 
 @pytest.mark.parametrize("sig", ["SIGINT", "SIGTERM"])
