@@ -163,3 +163,10 @@ def tc_migration_2d(M, k_r):
     """Terminal U/U_r of a 2D drop in unbounded creeping thermocapillary flow,
     1 / (2 (1 + M) (1 + k_r)) (SPEC V7), U_r = -gamma_T |grad T| a / mu_b."""
     return 1.0 / (2.0 * (1.0 + M) * (1.0 + k_r))
+
+
+def u_ygb(mu_r, k_r):
+    """U / U_r of the Young, Goldstein & Block (1959) sphere in creeping flow without
+    convection, unbounded: 2 / ((2 + 3 mu_r)(2 + k_r)), U_r = -gamma_T |grad T| a / mu_b
+    (SPEC 13)."""
+    return 2.0 / ((2.0 + 3.0 * mu_r) * (2.0 + k_r))

@@ -89,6 +89,19 @@ def mean_velocity(model):
     return (u * v[:, None]).sum(axis=0) / v.sum()
 
 
+def net_force(model, f):
+    """(dim,) net force of the force density ``f`` (n, dim) over the whole domain: sum_i
+    f_i V_i with the volumes scaled to tile the box (a kernel-sum volume falls short of
+    dx^dim next to walls), unfolded across the box's symmetry planes (each plane doubles
+    the components along it and cancels the one across it)."""
+    V = model.particles.vol
+    F = (f * V[:, None]).sum(axis=0) * float(np.prod(model.box.length)) / V.sum()
+    for axis, _ in _mirrors(model):
+        F = 2.0 * F
+        F[axis] = 0.0
+    return F
+
+
 def max_speed(model):
     return float(np.sqrt((model.particles.v**2).sum(axis=1)).max(initial=0.0))
 

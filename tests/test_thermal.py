@@ -188,3 +188,15 @@ def test_implicit_full_viscous_step_carries_the_transpose_term(form):
     v_big, _ = term.implicit_step(m, m.ctx, v.copy(), 50 * dt_e)
     assert np.all(np.isfinite(v_big))
     assert np.abs(v_big).max() <= np.abs(v).max()
+
+
+def test_resting_force_of_a_half_drop_is_the_whole_drops():
+    """tc_migration's net_force_resting on the half box (symmetry plane x = 0) unfolds the
+    half drop across the plane (sphehd.diagnostics.net_force): the force across the plane
+    cancels with the mirror image's, so it reads as on the whole box (0.00705 at 32;
+    without the unfolding the half drop's capillary force across the plane reads 4.95)."""
+    from sphehd.cases import tc_migration as tm
+    from sphehd.params import resolve
+    full, half = (tm.build(resolve(tm.Params, {"resolution": 32, "symmetry": s}))
+                  .case_data["net_force_resting"] for s in ("none", "half"))
+    assert full < 0.01 and abs(half / full - 1) < 0.05, (full, half)

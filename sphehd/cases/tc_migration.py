@@ -119,17 +119,12 @@ def scales(p: Params):
     return U_r, p.a / U_r
 
 
-def u_ygb(mu_r, k_r):
-    """U / U_r of the Young-Goldstein-Block (1959) sphere: 2 / ((2 + 3 mu_r)(2 + k_r))."""
-    return 2.0 / ((2.0 + 3.0 * mu_r) * (2.0 + k_r))
-
-
 def dimensionless(p: Params) -> dict:
     U_r, t_r = scales(p)
     return {"U_r": U_r, "t_r": t_r, "Re": BULK.rho * U_r * p.a / BULK.mu,
             "Ma": U_r * p.a / (BULK.k / (BULK.rho * BULK.cp)),
             "U_over_Ur_unbounded_2d": an.tc_migration_2d(DROP.mu / BULK.mu, DROP.k / BULK.k),
-            "U_over_Ur_ygb_3d": u_ygb(DROP.mu / BULK.mu, DROP.k / BULK.k)}
+            "U_over_Ur_ygb_3d": an.u_ygb(DROP.mu / BULK.mu, DROP.k / BULK.k)}
 
 
 def numerics_overrides(p: Params) -> dict:
@@ -179,23 +174,13 @@ def build(p: Params, numerics=None) -> Simulation:
 
 
 def resting_force(model, st, mar, p):
-    """|net capillary + Marangoni force| on the resting drop in the initial linear T field,
-    over |gamma_T dT/dy| 2 pi a (volumes scaled to tile the box, as marangoni_static)."""
-    ctx = model.ctx
-    rho = model.particles.rho[:, None]
-    f = st.acceleration(model, ctx) * rho + mar.force(model, ctx)
-    V = model.particles.vol
-    area = float(np.prod(model.box.length))
-    F = (f * V[:, None]).sum(axis=0) * area / V.sum()
-    if model.dim == 3:
-        # the whole drop's force: the mirror images double the components along the
-        # planes and cancel those across them; scale |gamma_T dT/dy| 4 pi a^2
-        k = len(model.box.mirrors())
-        F = F * 2**k
-        for a, _ in model.box.mirrors():
-            F[a] = 0.0
-        return float(np.linalg.norm(F) / (abs(p.gamma_T * p.gradT) * 4 * np.pi * p.a**2))
-    return float(np.linalg.norm(F) / (abs(p.gamma_T * p.gradT) * 2 * np.pi * p.a))
+    """|net capillary + Marangoni force| on the resting drop in the initial linear T field
+    (:func:`sphehd.diagnostics.net_force`, the whole drop across symmetry planes), over
+    |gamma_T dT/dy| times the drop's perimeter 2 pi a (its area 4 pi a^2 in 3D)."""
+    f = st.acceleration(model, model.ctx) * model.particles.rho[:, None] \
+        + mar.force(model, model.ctx)
+    size = 4 * np.pi * p.a**2 if model.dim == 3 else 2 * np.pi * p.a
+    return float(np.linalg.norm(dg.net_force(model, f)) / (abs(p.gamma_T * p.gradT) * size))
 
 
 def reference(p: Params) -> dict:
@@ -218,7 +203,7 @@ def measure(sim) -> dict:
            "net_force_resting": sim.case_data["net_force_resting"],
            "t_over_tr_reached": float(tt[-1])}
     if sim.params.dim == 3:
-        ygb = u_ygb(DROP.mu / BULK.mu, DROP.k / BULK.k)
+        ygb = an.u_ygb(DROP.mu / BULK.mu, DROP.k / BULK.k)
         out["U_over_U_YGB"] = out["U_plateau"] / ygb
         out["U_YGB"] = ygb
     return out
