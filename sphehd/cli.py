@@ -291,11 +291,9 @@ def main(argv=None):
             rows, _ = va_mod.run_validation(out, tier=tier_name, cases=cases, resume=resume,
                                             numerics=numerics)
             counts, bad = va_mod.verdicts(rows)
-            kinds = {k: sum(c["verdict"] == "FAIL" for r in rows for c in r["checks"]
-                            if c["check"] == k) for k in ("validation", "regression")}
             print(f"validate --{tier_name}: {len(rows)} runs, {counts['PASS']} checks pass, "
-                  f"{counts['FAIL']} fail ({kinds['validation']} validation, "
-                  f"{kinds['regression']} regression), {counts['NOT JUDGED']} not judged"
+                  f"{counts['FAIL']} fail ({counts['FAIL validation']} validation, "
+                  f"{counts['FAIL regression']} regression), {counts['NOT JUDGED']} not judged"
                   + (f", failed runs: {', '.join(bad)}" if bad else "")
                   + f"; report in {out}/report.html and report.md")
             return 1 if counts["FAIL"] or bad else 0

@@ -333,14 +333,11 @@ def _numerics(sets):
     ConfigError names a key that is not a numerical parameter, or a value out of range."""
     if not sets:
         return {}
-    import dataclasses
-
-    from .numerics import Numerics
+    from .numerics import NUMERICS_KEYS, Numerics
     from .params import resolve, unknown_key
-    names = [f.name for f in dataclasses.fields(Numerics)]
     for k in sets:
-        if k not in names:
-            raise unknown_key(k, names, what="numerical parameter")
+        if k not in NUMERICS_KEYS:
+            raise unknown_key(k, NUMERICS_KEYS, what="numerical parameter")
     resolved = resolve(Numerics, dict(sets))
     return {k: getattr(resolved, k) for k in sets}
 
@@ -351,11 +348,16 @@ def selected(tier, cases=None):
 
 
 def verdicts(rows):
-    """Counts of PASS / FAIL / NOT JUDGED over every check, and the failed runs."""
-    counts = {"PASS": 0, "FAIL": 0, "NOT JUDGED": 0}
+    """Counts of PASS / FAIL / NOT JUDGED over every check (and of the failures by kind,
+    ``FAIL validation`` and ``FAIL regression``), and the failed runs."""
+    counts = {"PASS": 0, "FAIL": 0, "NOT JUDGED": 0, "FAIL validation": 0,
+              "FAIL regression": 0}
     for r in rows:
         for c in r["checks"]:
             counts[c["verdict"]] += 1
+            if c["verdict"] == "FAIL":
+                key = f"FAIL {c.get('check', 'validation')}"
+                counts[key] = counts.get(key, 0) + 1
     return counts, [r["name"] for r in rows if r["status"] != "ok"]
 
 
@@ -408,8 +410,8 @@ def record_regression(tier, out, cases=None, seeds=(1, 2, 3, 4), record=RECORD):
             flush=True)
     # read again: another recording process may have written other runs meanwhile
     data = read_record(record)
-    data[tier] = {**data.get(tier, {}), **{k: v for k, v in entries.items()
-                                          if k in {r.name for r in selected(tier, cases)}}}
+    mine = {r.name for r in selected(tier, cases)}
+    data[tier] = {**data.get(tier, {}), **{k: v for k, v in entries.items() if k in mine}}
     data.pop("perturbation", None)
     data.setdefault("perturbations", {})[tier] = {
         "amplitude_dx": PERTURBATION, "noise_factor": NOISE_FACTOR}
